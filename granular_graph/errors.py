@@ -1,0 +1,81 @@
+"""Exceptions raised by granular-graph.
+
+Every error a user can trigger with bad input is a :class:`GranularGraphError`
+(a :class:`ValueError`), whose message names the offending node, edge, key or
+value and says what would be valid.  Catch the base class to handle them all.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "GranularGraphError",
+    "CycleError",
+    "NodeKindError",
+    "ChainLengthError",
+    "PositionError",
+    "GeometryError",
+    "BendAngleError",
+    "ClearanceError",
+    "SourceError",
+    "UnreachableExitError",
+    "ExcitationError",
+    "MaterialError",
+    "SceneError",
+    "UnsupportedJunctionError",
+]
+
+
+class GranularGraphError(ValueError):
+    """Base class of every input error of granular-graph."""
+
+
+class CycleError(GranularGraphError):
+    """The network is not a DAG: a wave would come back to where it started."""
+
+
+class NodeKindError(GranularGraphError):
+    """A node's ``kind`` is unknown or contradicts its in/out degree."""
+
+
+class ChainLengthError(GranularGraphError):
+    """An edge's ``n_beads`` is missing, negative or not an integer."""
+
+
+class PositionError(GranularGraphError):
+    """A node's ``pos`` is missing, malformed or not finite."""
+
+
+class GeometryError(GranularGraphError):
+    """A chain does not close: junction distance != its beads' length."""
+
+
+class BendAngleError(GranularGraphError):
+    """A bend at a junction is 0 where a bend is required, or >= 90 degrees."""
+
+
+class ClearanceError(GranularGraphError):
+    """Beads of two chains that meet at a junction would overlap."""
+
+
+class SourceError(GranularGraphError):
+    """A source is malformed (no outgoing chain, or more than one)."""
+
+
+class UnreachableExitError(GranularGraphError):
+    """An exit cannot be reached from any source."""
+
+
+class ExcitationError(GranularGraphError):
+    """An amplitude, striker velocity or start time is not a valid number."""
+
+
+class MaterialError(GranularGraphError):
+    """A material or bead parameter is missing or unphysical."""
+
+
+class SceneError(GranularGraphError):
+    """A scene file or specification has a bad, missing or unknown key."""
+
+
+class UnsupportedJunctionError(GranularGraphError):
+    """A junction the seed's coefficients do not cover (asymmetric, k-way, mixed beads)."""

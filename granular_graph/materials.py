@@ -1,0 +1,243 @@
+"""Materials, beads and Hertz contact stiffness.
+
+Contract
+--------
+* :class:`Material` and :class:`Bead` are frozen, validated dataclasses in SI
+  units (kg/m^3, Pa, m).
+* :func:`hertz_stiffness` is the seed's contact stiffness
+
+  .. math:: K_{ij} = \\frac{4}{3}\\left(\\frac{1-\\nu_i^2}{E_i}
+            + \\frac{1-\\nu_j^2}{E_j}\\right)^{-1}
+            \\left(\\frac{R_i R_j}{R_i + R_j}\\right)^{1/2},
+
+  with the contact force :math:`F = K \\delta^{3/2}`.  A wall is a body of
+  infinite radius, for which the radius factor tends to :math:`R_i`.
+* Presets quote their source; ``MATERIALS`` maps preset names (as used in
+  scene files) to materials.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import MaterialError
+
+__all__ = [
+    "Material",
+    "Bead",
+    "STEEL_420C",
+    "VEROCLEAR",
+    "MATERIALS",
+    "DEFAULT_BEAD",
+    "get_material",
+    "hertz_stiffness",
+    "bead_bead_stiffness",
+    "bead_wall_stiffness",
+]
+
+
+def _positive(owner: str, key: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise MaterialError(f"{owner}: {key} must be a positive number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0.0:
+        raise MaterialError(f"{owner}: {key} must be a positive finite number, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic linear-elastic material.
+
+    Parameters
+    ----------
+    name : str
+        Identifier (the preset name in scene files).
+    density : float
+        Mass density rho in kg/m^3.
+    youngs_modulus : float
+        Young's modulus E in Pa.
+    poisson_ratio : float
+        Poisson's ratio nu, in (-1, 0.5).
+    source : str
+        Where the numbers come from.
+
+    Examples
+    --------
+    >>> m = Material("glass", density=2500.0, youngs_modulus=63e9, poisson_ratio=0.2)
+    >>> round(m.reduced_modulus / 1e9, 3)  # E / (1 - nu^2), GPa
+    65.625
+    """
+
+    name: str
+    density: float
+    youngs_modulus: float
+    poisson_ratio: float
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        owner = f"material {self.name!r}"
+        object.__setattr__(self, "density", _positive(owner, "density", self.density))
+        object.__setattr__(
+            self, "youngs_modulus", _positive(owner, "youngs_modulus", self.youngs_modulus)
+        )
+        try:
+            nu = float(self.poisson_ratio)
+        except (TypeError, ValueError):
+            nu = float("nan")
+        if not (-1.0 < nu < 0.5):
+            raise MaterialError(
+                f"{owner}: poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}"
+            )
+        object.__setattr__(self, "poisson_ratio", nu)
+
+    @property
+    def compliance(self) -> float:
+        """(1 - nu^2) / E in 1/Pa, the material's share of a Hertz contact compliance."""
+        return (1.0 - self.poisson_ratio**2) / self.youngs_modulus
+
+    @property
+    def reduced_modulus(self) -> float:
+        """E / (1 - nu^2) in Pa."""
+        return 1.0 / self.compliance
+
+
+@dataclass(frozen=True)
+class Bead:
+    """A spherical bead: a material and a diameter.
+
+    Parameters
+    ----------
+    material : Material
+    diameter : float
+        Diameter D in metres.
+
+    Examples
+    --------
+    >>> b = Bead(STEEL_420C, 0.0095)
+    >>> round(b.mass * 1e3, 4)   # grams
+    3.5016
+    """
+
+    material: Material
+    diameter: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.material, Material):
+            raise MaterialError(
+                f"bead: material must be a Material (or a preset name via get_material), "
+                f"got {self.material!r}"
+            )
+        object.__setattr__(
+            self, "diameter", _positive(f"bead of {self.material.name}", "diameter", self.diameter)
+        )
+
+    @property
+    def radius(self) -> float:
+        """R = D / 2 in metres."""
+        return 0.5 * self.diameter
+
+    @property
+    def mass(self) -> float:
+        """m = rho pi D^3 / 6 in kg."""
+        return self.material.density * math.pi * self.diameter**3 / 6.0
+
+
+STEEL_420C = Material(
+    "steel_420c",
+    density=7800.0,
+    youngs_modulus=200e9,
+    poisson_ratio=0.28,
+    source="stainless steel 420C as used in the seed's DEM (values the seed takes from efunda.com)",
+)
+
+VEROCLEAR = Material(
+    "veroclear",
+    density=1045.0,
+    youngs_modulus=2.5e9,
+    poisson_ratio=0.35,
+    source=(
+        "VeroClear (Connex 500 printed channel): rho from the manufacturer, E = 2.5 GPa "
+        "mid-range of the manufacturer's 2-3 GPa, nu = 0.35 assumed, all as in the seed's DEM"
+    ),
+)
+
+MATERIALS: dict[str, Material] = {m.name: m for m in (STEEL_420C, VEROCLEAR)}
+
+DEFAULT_BEAD = Bead(STEEL_420C, 0.0095)
+"""The seed's bead: stainless steel 420C, D = 9.5 mm."""
+
+
+def get_material(name: str) -> Material:
+    """Return the preset material called ``name``.
+
+    Examples
+    --------
+    >>> get_material("steel_420c").youngs_modulus
+    200000000000.0
+    """
+    try:
+        return MATERIALS[name]
+    except (KeyError, TypeError):
+        raise MaterialError(
+            f"unknown material {name!r}; valid presets: {', '.join(sorted(MATERIALS))}"
+        ) from None
+
+
+def hertz_stiffness(compliance_i, radius_i, compliance_j, radius_j):
+    """Hertz stiffness K_ij of two bodies from their compliances and radii.
+
+    Parameters
+    ----------
+    compliance_i, compliance_j : float or ndarray
+        (1 - nu^2) / E of each body, in 1/Pa.
+    radius_i, radius_j : float or ndarray
+        Radii in metres; ``numpy.inf`` for a flat wall.
+
+    Returns
+    -------
+    float or ndarray
+        K in N/m^(3/2), such that F = K delta^(3/2).
+
+    Examples
+    --------
+    Two identical spheres give K = E sqrt(2R) / (3 (1 - nu^2)):
+
+    >>> import math
+    >>> c = (1 - 0.28**2) / 200e9
+    >>> K = hertz_stiffness(c, 0.00475, c, 0.00475)
+    >>> math.isclose(K, 200e9 * math.sqrt(0.0095) / (3 * (1 - 0.28**2)))
+    True
+    """
+    ri = np.asarray(radius_i, dtype=float)
+    rj = np.asarray(radius_j, dtype=float)
+    # 1/(1/Ri + 1/Rj) is the reduced radius; it tends to Ri for a wall (Rj = inf).
+    reduced_radius = 1.0 / (1.0 / ri + 1.0 / rj)
+    k = (4.0 / 3.0) / (np.asarray(compliance_i) + np.asarray(compliance_j)) * np.sqrt(reduced_radius)
+    return float(k) if np.ndim(k) == 0 else k
+
+
+def bead_bead_stiffness(a: Bead, b: Bead) -> float:
+    """Hertz stiffness of the contact of two beads (the seed's K_ij).
+
+    Examples
+    --------
+    >>> round(bead_bead_stiffness(DEFAULT_BEAD, DEFAULT_BEAD) / 1e9, 4)
+    7.0506
+    """
+    return hertz_stiffness(a.material.compliance, a.radius, b.material.compliance, b.radius)
+
+
+def bead_wall_stiffness(bead: Bead, wall: Material) -> float:
+    """Hertz stiffness of a bead against a flat wall (a body of infinite radius).
+
+    Examples
+    --------
+    >>> round(bead_wall_stiffness(DEFAULT_BEAD, VEROCLEAR) / 1e6, 2)
+    258.41
+    """
+    return hertz_stiffness(bead.material.compliance, bead.radius, wall.compliance, math.inf)

@@ -1,0 +1,400 @@
+"""The graph schema of a scene, and its validation.
+
+A scene is a :class:`networkx.DiGraph` (a DAG).  This module is the one place
+where its attributes are defined.
+
+Graph attributes
+    ``bead`` : :class:`~granular_graph.materials.Bead`, optional
+        Default bead of every chain and junction; the seed's steel bead if absent.
+    ``name`` : str, optional.
+
+Node attributes (a node is a **junction bead**)
+    ``kind`` : one of ``source, split, corner, merge, exit``
+        ``source``: in 0, out 1 (the bead the striker hits, or where a pulse is
+        injected); ``split``: in 1, out >= 2; ``corner``: in 1, out 1 with a
+        bend in (0, 90) degrees; ``merge``: in >= 2, out 1; ``exit``: in 1, out 0.
+    ``pos`` : (x, y) in metres, finite.
+    ``bead`` : Bead, optional (the junction bead; default the graph's bead).
+    ``amplitude`` (N) or ``striker_velocity`` (m/s), sources only, optional:
+        the excitation; ``time`` (s, default 0): when the pulse leaves the source.
+    ``r`` : float, exits only, optional: normalised distance to the middle axis.
+
+Edge attributes (an edge ``u -> v`` is a **chain**)
+    ``n_beads`` : int >= 0, the beads strictly between the junction beads.
+    ``bead`` : Bead, optional (default the graph's bead).
+
+Geometry must close: ``|pos[v] - pos[u]| = R_u + n_beads D + R_v`` (that is
+``(n_beads + 1) D`` for one bead kind).  Angles are never stored: bends follow
+from the positions.  :func:`validate` checks all of this and raises a
+:class:`~granular_graph.errors.GranularGraphError` subclass whose message names
+the node or edge and says what would be valid.
+
+Examples
+--------
+>>> import networkx as nx
+>>> G = nx.DiGraph()
+>>> G.add_node("s", kind="source", pos=(0.0, 0.0))
+>>> G.add_node("e", kind="exit", pos=(11 * 0.0095, 0.0))
+>>> G.add_edge("s", "e", n_beads=10)
+>>> validate(G) is G
+True
+>>> G.edges["s", "e"]["n_beads"] = 9
+>>> validate(G)
+Traceback (most recent call last):
+...
+granular_graph.errors.GeometryError: chain 's' -> 'e' does not close: its junctions are 0.1045 m apart but 9 beads of D = 0.0095 m between junction beads span 0.095 m; set n_beads = 10 or move the nodes
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import networkx as nx
+
+from .errors import (
+    BendAngleError,
+    ChainLengthError,
+    ClearanceError,
+    CycleError,
+    ExcitationError,
+    GeometryError,
+    GranularGraphError,
+    NodeKindError,
+    PositionError,
+    SourceError,
+    UnreachableExitError,
+)
+from .materials import DEFAULT_BEAD, Bead
+
+__all__ = [
+    "KINDS",
+    "EXCITATION_KEYS",
+    "validate",
+    "graph_bead",
+    "node_bead",
+    "edge_bead",
+    "node_pos",
+    "chain_length",
+    "turn_angle",
+    "junction_angles",
+    "sources",
+    "exits",
+    "check_excitation",
+]
+
+KINDS = ("source", "split", "corner", "merge", "exit")
+EXCITATION_KEYS = ("amplitude", "striker_velocity")
+
+_DEGREES = {
+    "source": "in 0 and out 1",
+    "split": "in 1 and out >= 2",
+    "corner": "in 1 and out 1",
+    "merge": "in >= 2 and out 1",
+    "exit": "in 1 and out 0",
+}
+
+_ANGLE_EPS = 1e-9  # rad: a bend below this is "no bend", one within it of 90 deg is "90 deg"
+_CLEARANCE_RTOL = 1e-9
+
+
+def _kind_fits(kind: str, n_in: int, n_out: int) -> bool:
+    return {
+        "source": n_in == 0 and n_out == 1,
+        "split": n_in == 1 and n_out >= 2,
+        "corner": n_in == 1 and n_out == 1,
+        "merge": n_in >= 2 and n_out == 1,
+        "exit": n_in == 1 and n_out == 0,
+    }[kind]
+
+
+def _kind_for(n_in: int, n_out: int) -> str:
+    for kind in KINDS:
+        if _kind_fits(kind, n_in, n_out):
+            return kind
+    return "none (no kind has this degree)"
+
+
+def graph_bead(G: nx.DiGraph) -> Bead:
+    """The scene's default bead (``G.graph['bead']``, else the seed's steel bead)."""
+    return G.graph.get("bead", DEFAULT_BEAD)
+
+
+def node_bead(G: nx.DiGraph, n) -> Bead:
+    """The junction bead of node ``n``."""
+    return G.nodes[n].get("bead", graph_bead(G))
+
+
+def edge_bead(G: nx.DiGraph, u, v) -> Bead:
+    """The bead of the chain ``u -> v``."""
+    return G.edges[u, v].get("bead", graph_bead(G))
+
+
+def node_pos(G: nx.DiGraph, n) -> tuple[float, float]:
+    """Position of node ``n`` as a tuple of two floats (metres)."""
+    x, y = G.nodes[n]["pos"]
+    return float(x), float(y)
+
+
+def chain_length(G: nx.DiGraph, u, v) -> float:
+    """Distance between the centres of the junction beads of chain ``u -> v`` (m)."""
+    (xu, yu), (xv, yv) = node_pos(G, u), node_pos(G, v)
+    return math.hypot(xv - xu, yv - yu)
+
+
+def _direction(G: nx.DiGraph, u, v) -> tuple[float, float]:
+    (xu, yu), (xv, yv) = node_pos(G, u), node_pos(G, v)
+    return xv - xu, yv - yu
+
+
+def turn_angle(G: nx.DiGraph, first: tuple, second: tuple) -> float:
+    """Angle (radians, in [0, pi]) between the directions of two chains.
+
+    Examples
+    --------
+    >>> import networkx as nx, math
+    >>> G = nx.DiGraph()
+    >>> G.add_nodes_from([("a", {"pos": (0, 0)}), ("b", {"pos": (1, 0)}), ("c", {"pos": (2, 1)})])
+    >>> round(math.degrees(turn_angle(G, ("a", "b"), ("b", "c"))), 6)
+    45.0
+    """
+    ax, ay = _direction(G, *first)
+    bx, by = _direction(G, *second)
+    return abs(math.atan2(ax * by - ay * bx, ax * bx + ay * by))
+
+
+def junction_angles(G: nx.DiGraph, n) -> dict[tuple, float]:
+    """Bend of every chain at junction ``n``, in radians.
+
+    For a split, each outgoing chain's angle to the incoming one; for a merge,
+    each incoming chain's angle to the outgoing one; for a corner, its bend
+    (keyed by both chains).  Sources and exits have no bends.
+    """
+    ins = list(G.in_edges(n))
+    outs = list(G.out_edges(n))
+    if len(ins) == 1 and outs:
+        return {e: turn_angle(G, ins[0], e) for e in outs} | (
+            {ins[0]: turn_angle(G, ins[0], outs[0])} if len(outs) == 1 else {}
+        )
+    if len(outs) == 1 and ins:
+        return {e: turn_angle(G, e, outs[0]) for e in ins}
+    return {}
+
+
+def sources(G: nx.DiGraph) -> list:
+    """Nodes of kind ``source``, in insertion order."""
+    return [n for n, k in G.nodes(data="kind") if k == "source"]
+
+
+def exits(G: nx.DiGraph) -> list:
+    """Nodes of kind ``exit``, in insertion order."""
+    return [n for n, k in G.nodes(data="kind") if k == "exit"]
+
+
+def _check_positive_number(where: str, key: str, value, unit: str, allow_zero: bool = False) -> None:
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    ok = ok and (value >= 0.0 if allow_zero else value > 0.0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ExcitationError(f"{where}: {key} must be a finite number {bound} ({unit}), got {value!r}")
+
+
+def check_excitation(where: str, *, amplitude=None, striker_velocity=None, time=None) -> None:
+    """Raise :class:`ExcitationError` unless the given excitation values are valid.
+
+    Examples
+    --------
+    >>> check_excitation("source 's'", amplitude=-1.0)
+    Traceback (most recent call last):
+    ...
+    granular_graph.errors.ExcitationError: source 's': amplitude must be a finite number > 0 (N), got -1.0
+    """
+    if amplitude is not None and striker_velocity is not None:
+        raise ExcitationError(f"{where}: give amplitude or striker_velocity, not both")
+    if amplitude is not None:
+        _check_positive_number(where, "amplitude", amplitude, "N")
+    if striker_velocity is not None:
+        _check_positive_number(where, "striker_velocity", striker_velocity, "m/s")
+    if time is not None:
+        _check_positive_number(where, "time", time, "s", allow_zero=True)
+
+
+def _check_pos(n, data) -> None:
+    if "pos" not in data:
+        raise PositionError(f"node {n!r} has no 'pos'; give pos=(x, y) in metres")
+    pos = data["pos"]
+    try:
+        ok = len(pos) == 2 and all(
+            isinstance(c, numbers.Real) and not isinstance(c, bool) and math.isfinite(c) for c in pos
+        )
+    except TypeError:
+        ok = False
+    if not ok:
+        raise PositionError(f"node {n!r} has pos={pos!r}; give two finite numbers (x, y) in metres")
+
+
+def _check_n_beads(u, v, data) -> None:
+    if "n_beads" not in data:
+        raise ChainLengthError(f"chain {u!r} -> {v!r} has no 'n_beads'; give an integer >= 0")
+    nb = data["n_beads"]
+    if isinstance(nb, bool) or not isinstance(nb, numbers.Integral):
+        raise ChainLengthError(
+            f"chain {u!r} -> {v!r} has n_beads={nb!r} ({type(nb).__name__}); give an integer >= 0"
+        )
+    if nb < 0:
+        raise ChainLengthError(f"chain {u!r} -> {v!r} has n_beads={nb}; give an integer >= 0")
+
+
+def _check_closure(G, u, v, rtol: float) -> None:
+    bead = edge_bead(G, u, v)
+    nb = G.edges[u, v]["n_beads"]
+    expected = node_bead(G, u).radius + node_bead(G, v).radius + nb * bead.diameter
+    dist = chain_length(G, u, v)
+    if abs(dist - expected) > rtol * expected:
+        fit = (dist - node_bead(G, u).radius - node_bead(G, v).radius) / bead.diameter
+        hint = f"set n_beads = {round(fit)} or move the nodes" if fit > -0.5 else "move the nodes apart"
+        raise GeometryError(
+            f"chain {u!r} -> {v!r} does not close: its junctions are {dist:.6g} m apart but "
+            f"{nb} beads of D = {bead.diameter:.6g} m between junction beads span {expected:.6g} m; {hint}"
+        )
+
+
+def _check_bends(G, n, kind) -> None:
+    for edge, angle in junction_angles(G, n).items():
+        deg = math.degrees(angle)
+        if kind == "corner" and angle < _ANGLE_EPS:
+            (a, _), (_, c) = next(iter(G.in_edges(n))), next(iter(G.out_edges(n)))
+            raise BendAngleError(
+                f"corner {n!r} has a bend of 0 degrees between {a!r} -> {n!r} and {n!r} -> {c!r}; "
+                "a corner needs a bend in (0, 90) degrees: move the node, or make the two chains one"
+            )
+        if angle >= math.pi / 2 - _ANGLE_EPS:
+            what = "branch" if kind == "split" else "chain"
+            raise BendAngleError(
+                f"{kind} {n!r}: {what} {edge[0]!r} -> {edge[1]!r} bends by {deg:.6g} degrees; "
+                "bends must be below 90 degrees (no forward momentum is transmitted at 90)"
+            )
+
+
+def _check_clearance(G, n) -> None:
+    x0, y0 = node_pos(G, n)
+    rn = node_bead(G, n).radius
+    first = []  # centre and radius of the bead next to n on every chain meeting at n
+    for u, v in list(G.in_edges(n)) + list(G.out_edges(n)):
+        other = u if v == n else v
+        nb = G.edges[u, v]["n_beads"]
+        r = edge_bead(G, u, v).radius if nb > 0 else node_bead(G, other).radius
+        dx, dy = _direction(G, n, other)
+        length = math.hypot(dx, dy)
+        first.append(((u, v), x0 + dx / length * (rn + r), y0 + dy / length * (rn + r), r))
+    for i in range(len(first)):
+        for j in range(i + 1, len(first)):
+            ea, xa, ya, ra = first[i]
+            eb, xb, yb, rb = first[j]
+            gap = math.hypot(xb - xa, yb - ya)
+            if gap < (ra + rb) * (1.0 - _CLEARANCE_RTOL):
+                theta = math.degrees(turn_angle(G, (n, ea[0] if ea[1] == n else ea[1]),
+                                                (n, eb[0] if eb[1] == n else eb[1])))
+                raise ClearanceError(
+                    f"at junction {n!r} the first beads of chains {ea[0]!r} -> {ea[1]!r} and "
+                    f"{eb[0]!r} -> {eb[1]!r} overlap: their axes are {theta:.6g} degrees apart; "
+                    "equal beads need at least 60 degrees (a symmetric split or merge at least "
+                    "30 degrees per branch, the seed's clearance limit)"
+                )
+
+
+def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
+    """Check that ``G`` is a valid scene; return it unchanged.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph
+        The scene (schema in the module docstring).
+    length_rtol : float
+        Relative tolerance on chain closure (junction distance vs bead length).
+
+    Returns
+    -------
+    networkx.DiGraph
+        ``G`` itself, so builders can ``return validate(G)``.
+
+    Raises
+    ------
+    GranularGraphError
+        A subclass naming the node or edge at fault: CycleError, NodeKindError,
+        PositionError, ChainLengthError, SourceError, ExcitationError,
+        UnreachableExitError, GeometryError, BendAngleError, ClearanceError.
+    """
+    if not isinstance(G, nx.DiGraph) or G.is_multigraph():
+        raise GranularGraphError(
+            f"a scene is a networkx.DiGraph, got {type(G).__name__}; build it with nx.DiGraph()"
+        )
+    if G.number_of_nodes() == 0:
+        raise GranularGraphError("the scene has no nodes; it needs at least a source and an exit")
+    bead = G.graph.get("bead", DEFAULT_BEAD)
+    if not isinstance(bead, Bead):
+        raise GranularGraphError(f"graph attribute 'bead' must be a Bead, got {bead!r}")
+    try:
+        cycle = nx.find_cycle(G)
+    except nx.NetworkXNoCycle:
+        cycle = None
+    if cycle:
+        path = " -> ".join(repr(u) for u, _ in cycle) + f" -> {cycle[0][0]!r}"
+        raise CycleError(f"the network has a cycle {path}; chains must form a DAG")
+    for n, data in G.nodes(data=True):
+        kind = data.get("kind")
+        if kind not in KINDS:
+            raise NodeKindError(f"node {n!r} has kind={kind!r}; valid kinds: {', '.join(KINDS)}")
+        _check_pos(n, data)
+        if "bead" in data and not isinstance(data["bead"], Bead):
+            raise GranularGraphError(f"node {n!r}: 'bead' must be a Bead, got {data['bead']!r}")
+        if kind != "source" and any(k in data for k in EXCITATION_KEYS + ("time",)):
+            raise ExcitationError(
+                f"node {n!r} is a {kind} but carries an excitation; only sources take "
+                "amplitude, striker_velocity or time"
+            )
+    for u, v, data in G.edges(data=True):
+        _check_n_beads(u, v, data)
+        if "bead" in data and not isinstance(data["bead"], Bead):
+            raise GranularGraphError(f"chain {u!r} -> {v!r}: 'bead' must be a Bead, got {data['bead']!r}")
+    srcs = sources(G)
+    if not srcs:
+        raise SourceError("the network has no node of kind 'source'; add one where the pulse enters")
+    for s in srcs:
+        if G.out_degree(s) == 0:
+            raise SourceError(f"source {s!r} has no outgoing chain; connect it to the network")
+        if G.out_degree(s) > 1:
+            raise SourceError(
+                f"source {s!r} has {G.out_degree(s)} outgoing chains; a source feeds exactly one "
+                "chain (put a split after it)"
+            )
+        data = G.nodes[s]
+        check_excitation(
+            f"source {s!r}",
+            amplitude=data.get("amplitude"),
+            striker_velocity=data.get("striker_velocity"),
+            time=data.get("time"),
+        )
+    reached = set(srcs).union(*(nx.descendants(G, s) for s in srcs))
+    for e in exits(G):
+        if e not in reached:
+            roots = sorted(
+                (repr(a) for a in nx.ancestors(G, e) if G.in_degree(a) == 0), key=str
+            )
+            via = f" (its upstream starts at {', '.join(roots)}, not a source)" if roots else ""
+            raise UnreachableExitError(
+                f"exit {e!r} is unreachable from every source{via}; connect it downstream of a source"
+            )
+    for n, kind in G.nodes(data="kind"):
+        n_in, n_out = G.in_degree(n), G.out_degree(n)
+        if not _kind_fits(kind, n_in, n_out):
+            raise NodeKindError(
+                f"node {n!r} is a {kind} with in-degree {n_in} and out-degree {n_out}; "
+                f"a {kind} needs {_DEGREES[kind]} (this degree fits: {_kind_for(n_in, n_out)})"
+            )
+    for u, v in G.edges:
+        _check_closure(G, u, v, length_rtol)
+    for n, kind in G.nodes(data="kind"):
+        _check_bends(G, n, kind)
+        _check_clearance(G, n)
+    return G
