@@ -213,11 +213,10 @@ def hertz_stiffness(compliance_i, radius_i, compliance_j, radius_j):
     >>> math.isclose(K, 200e9 * math.sqrt(0.0095) / (3 * (1 - 0.28**2)))
     True
     """
-    ri = np.asarray(radius_i, dtype=float)
-    rj = np.asarray(radius_j, dtype=float)
+    ci, ri, cj, rj = (x if isinstance(x, float) else np.asarray(x, dtype=float)
+                      for x in (compliance_i, radius_i, compliance_j, radius_j))
     # 1/(1/Ri + 1/Rj) is the reduced radius; it tends to Ri for a wall (Rj = inf).
-    reduced_radius = 1.0 / (1.0 / ri + 1.0 / rj)
-    k = (4.0 / 3.0) / (np.asarray(compliance_i) + np.asarray(compliance_j)) * np.sqrt(reduced_radius)
+    k = (4.0 / 3.0) / (ci + cj) * np.sqrt(1.0 / (1.0 / ri + 1.0 / rj))
     return float(k) if np.ndim(k) == 0 else k
 
 

@@ -81,6 +81,8 @@ __all__ = [
     "sources",
     "exits",
     "check_excitation",
+    "Layout",
+    "validated_layout",
 ]
 
 KINDS = ("source", "split", "corner", "merge", "exit")
@@ -142,11 +144,6 @@ def chain_length(G: nx.DiGraph, u, v) -> float:
     return math.hypot(xv - xu, yv - yu)
 
 
-def _direction(G: nx.DiGraph, u, v) -> tuple[float, float]:
-    (xu, yu), (xv, yv) = node_pos(G, u), node_pos(G, v)
-    return xv - xu, yv - yu
-
-
 def turn_angle(G: nx.DiGraph, first: tuple, second: tuple) -> float:
     """Angle (radians, in [0, pi]) between the directions of two chains.
 
@@ -158,9 +155,7 @@ def turn_angle(G: nx.DiGraph, first: tuple, second: tuple) -> float:
     >>> round(math.degrees(turn_angle(G, ("a", "b"), ("b", "c"))), 6)
     45.0
     """
-    ax, ay = _direction(G, *first)
-    bx, by = _direction(G, *second)
-    return abs(math.atan2(ax * by - ay * bx, ax * bx + ay * by))
+    return Layout(G).turn(first, second)
 
 
 def junction_angles(G: nx.DiGraph, n) -> dict[tuple, float]:
@@ -170,15 +165,7 @@ def junction_angles(G: nx.DiGraph, n) -> dict[tuple, float]:
     each incoming chain's angle to the outgoing one; for a corner, its bend
     (keyed by both chains).  Sources and exits have no bends.
     """
-    ins = list(G.in_edges(n))
-    outs = list(G.out_edges(n))
-    if len(ins) == 1 and outs:
-        return {e: turn_angle(G, ins[0], e) for e in outs} | (
-            {ins[0]: turn_angle(G, ins[0], outs[0])} if len(outs) == 1 else {}
-        )
-    if len(outs) == 1 and ins:
-        return {e: turn_angle(G, e, outs[0]) for e in ins}
-    return {}
+    return Layout(G).junction_angles(n)
 
 
 def sources(G: nx.DiGraph) -> list:
@@ -245,13 +232,65 @@ def _check_n_beads(u, v, data) -> None:
         raise ChainLengthError(f"chain {u!r} -> {v!r} has n_beads={nb}; give an integer >= 0")
 
 
-def _check_closure(G, u, v, rtol: float) -> None:
-    bead = edge_bead(G, u, v)
-    nb = G.edges[u, v]["n_beads"]
-    expected = node_bead(G, u).radius + node_bead(G, v).radius + nb * bead.diameter
-    dist = chain_length(G, u, v)
+class Layout:
+    """Plain-dict snapshot of a scene's topology and geometry (no networkx views).
+
+    Built once by :func:`layout`; validation and the analytic pass read it, so
+    neither pays for networkx attribute views in its loops.  Positions must
+    already be valid (``validate`` checks them first).
+    """
+
+    __slots__ = ("kind", "pos", "pred", "succ", "node_bead", "edge_bead", "n_beads", "order", "topo", "angles")
+
+    def __init__(self, G: nx.DiGraph):
+        default = G.graph.get("bead", DEFAULT_BEAD)
+        nodes = G._node  # the node-attribute dicts, read once
+        self.order = list(nodes)
+        self.kind = {n: d.get("kind") for n, d in nodes.items()}
+        self.pos = {n: (float(d["pos"][0]), float(d["pos"][1])) for n, d in nodes.items()}
+        self.node_bead = {n: d.get("bead", default) for n, d in nodes.items()}
+        self.pred = {n: list(p) for n, p in G._pred.items()}
+        self.succ = {n: list(s) for n, s in G._succ.items()}
+        self.edge_bead = {}
+        self.n_beads = {}
+        for u, nbrs in G._succ.items():
+            for v, d in nbrs.items():
+                self.edge_bead[u, v] = d.get("bead", default)
+                self.n_beads[u, v] = d.get("n_beads")
+
+    def vector(self, u, v) -> tuple[float, float]:
+        (xu, yu), (xv, yv) = self.pos[u], self.pos[v]
+        return xv - xu, yv - yu
+
+    def length(self, u, v) -> float:
+        return math.hypot(*self.vector(u, v))
+
+    def turn(self, first: tuple, second: tuple) -> float:
+        ax, ay = self.vector(*first)
+        bx, by = self.vector(*second)
+        return abs(math.atan2(ax * by - ay * bx, ax * bx + ay * by))
+
+    def junction_angles(self, n) -> dict[tuple, float]:
+        ins = [(p, n) for p in self.pred[n]]
+        outs = [(n, s) for s in self.succ[n]]
+        if len(ins) == 1 and outs:
+            angles = {e: self.turn(ins[0], e) for e in outs}
+            if len(outs) == 1:
+                angles[ins[0]] = angles[outs[0]]
+            return angles
+        if len(outs) == 1 and ins:
+            return {e: self.turn(e, outs[0]) for e in ins}
+        return {}
+
+
+def _check_closure(L: Layout, u, v, rtol: float) -> None:
+    bead = L.edge_bead[u, v]
+    nb = L.n_beads[u, v]
+    ru, rv = L.node_bead[u].radius, L.node_bead[v].radius
+    expected = ru + rv + nb * bead.diameter
+    dist = L.length(u, v)
     if abs(dist - expected) > rtol * expected:
-        fit = (dist - node_bead(G, u).radius - node_bead(G, v).radius) / bead.diameter
+        fit = (dist - ru - rv) / bead.diameter
         hint = f"set n_beads = {round(fit)} or move the nodes" if fit > -0.5 else "move the nodes apart"
         raise GeometryError(
             f"chain {u!r} -> {v!r} does not close: its junctions are {dist:.6g} m apart but "
@@ -259,11 +298,10 @@ def _check_closure(G, u, v, rtol: float) -> None:
         )
 
 
-def _check_bends(G, n, kind) -> None:
-    for edge, angle in junction_angles(G, n).items():
-        deg = math.degrees(angle)
+def _check_bends(L: Layout, n, kind, angles: dict) -> None:
+    for edge, angle in angles.items():
         if kind == "corner" and angle < _ANGLE_EPS:
-            (a, _), (_, c) = next(iter(G.in_edges(n))), next(iter(G.out_edges(n)))
+            a, c = L.pred[n][0], L.succ[n][0]
             raise BendAngleError(
                 f"corner {n!r} has a bend of 0 degrees between {a!r} -> {n!r} and {n!r} -> {c!r}; "
                 "a corner needs a bend in (0, 90) degrees: move the node, or make the two chains one"
@@ -271,30 +309,27 @@ def _check_bends(G, n, kind) -> None:
         if angle >= math.pi / 2 - _ANGLE_EPS:
             what = "branch" if kind == "split" else "chain"
             raise BendAngleError(
-                f"{kind} {n!r}: {what} {edge[0]!r} -> {edge[1]!r} bends by {deg:.6g} degrees; "
-                "bends must be below 90 degrees (no forward momentum is transmitted at 90)"
+                f"{kind} {n!r}: {what} {edge[0]!r} -> {edge[1]!r} bends by {math.degrees(angle):.6g} "
+                "degrees; bends must be below 90 degrees (no forward momentum is transmitted at 90)"
             )
 
 
-def _check_clearance(G, n) -> None:
-    x0, y0 = node_pos(G, n)
-    rn = node_bead(G, n).radius
-    first = []  # centre and radius of the bead next to n on every chain meeting at n
-    for u, v in list(G.in_edges(n)) + list(G.out_edges(n)):
-        other = u if v == n else v
-        nb = G.edges[u, v]["n_beads"]
-        r = edge_bead(G, u, v).radius if nb > 0 else node_bead(G, other).radius
-        dx, dy = _direction(G, n, other)
-        length = math.hypot(dx, dy)
-        first.append(((u, v), x0 + dx / length * (rn + r), y0 + dy / length * (rn + r), r))
+def _check_clearance(L: Layout, n) -> None:
+    x0, y0 = L.pos[n]
+    rn = L.node_bead[n].radius
+    first = []  # (chain, far node, centre of the bead next to n, its radius) for every chain at n
+    for e in [(p, n) for p in L.pred[n]] + [(n, s) for s in L.succ[n]]:
+        other = e[0] if e[1] == n else e[1]
+        r = L.edge_bead[e].radius if L.n_beads[e] > 0 else L.node_bead[other].radius
+        dx, dy = L.vector(n, other)
+        scale = (rn + r) / math.hypot(dx, dy)
+        first.append((e, other, x0 + dx * scale, y0 + dy * scale, r))
     for i in range(len(first)):
         for j in range(i + 1, len(first)):
-            ea, xa, ya, ra = first[i]
-            eb, xb, yb, rb = first[j]
-            gap = math.hypot(xb - xa, yb - ya)
-            if gap < (ra + rb) * (1.0 - _CLEARANCE_RTOL):
-                theta = math.degrees(turn_angle(G, (n, ea[0] if ea[1] == n else ea[1]),
-                                                (n, eb[0] if eb[1] == n else eb[1])))
+            ea, oa, xa, ya, ra = first[i]
+            eb, ob, xb, yb, rb = first[j]
+            if math.hypot(xb - xa, yb - ya) < (ra + rb) * (1.0 - _CLEARANCE_RTOL):
+                theta = math.degrees(L.turn((n, oa), (n, ob)))
                 raise ClearanceError(
                     f"at junction {n!r} the first beads of chains {ea[0]!r} -> {ea[1]!r} and "
                     f"{eb[0]!r} -> {eb[1]!r} overlap: their axes are {theta:.6g} degrees apart; "
@@ -325,6 +360,32 @@ def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
         PositionError, ChainLengthError, SourceError, ExcitationError,
         UnreachableExitError, GeometryError, BendAngleError, ClearanceError.
     """
+    validated_layout(G, length_rtol=length_rtol)
+    return G
+
+
+def _topological_order(L: Layout) -> list | None:
+    """Kahn's algorithm on the snapshot; None if there is a cycle."""
+    missing = {n: len(p) for n, p in L.pred.items()}
+    ready = [n for n in L.order if missing[n] == 0]
+    order = []
+    while ready:
+        n = ready.pop()
+        order.append(n)
+        for s in L.succ[n]:
+            missing[s] -= 1
+            if missing[s] == 0:
+                ready.append(s)
+    return order if len(order) == len(L.order) else None
+
+
+def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
+    """Validate ``G`` (see :func:`validate`) and return its :class:`Layout`.
+
+    The layout also carries ``topo`` (a topological order of the nodes) and
+    ``angles`` (:meth:`Layout.junction_angles` of every node), so callers such
+    as the analytic pass need not recompute them.
+    """
     if not isinstance(G, nx.DiGraph) or G.is_multigraph():
         raise GranularGraphError(
             f"a scene is a networkx.DiGraph, got {type(G).__name__}; build it with nx.DiGraph()"
@@ -334,13 +395,6 @@ def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
     bead = G.graph.get("bead", DEFAULT_BEAD)
     if not isinstance(bead, Bead):
         raise GranularGraphError(f"graph attribute 'bead' must be a Bead, got {bead!r}")
-    try:
-        cycle = nx.find_cycle(G)
-    except nx.NetworkXNoCycle:
-        cycle = None
-    if cycle:
-        path = " -> ".join(repr(u) for u, _ in cycle) + f" -> {cycle[0][0]!r}"
-        raise CycleError(f"the network has a cycle {path}; chains must form a DAG")
     for n, data in G.nodes(data=True):
         kind = data.get("kind")
         if kind not in KINDS:
@@ -353,19 +407,26 @@ def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
                 f"node {n!r} is a {kind} but carries an excitation; only sources take "
                 "amplitude, striker_velocity or time"
             )
-    for u, v, data in G.edges(data=True):
+    L = Layout(G)
+    topo = _topological_order(L)
+    if topo is None:
+        cycle = nx.find_cycle(G)
+        path = " -> ".join(repr(u) for u, _ in cycle) + f" -> {cycle[0][0]!r}"
+        raise CycleError(f"the network has a cycle {path}; chains must form a DAG")
+    for (u, v), data in zip(L.n_beads, (d for _, _, d in G.edges(data=True))):
         _check_n_beads(u, v, data)
         if "bead" in data and not isinstance(data["bead"], Bead):
             raise GranularGraphError(f"chain {u!r} -> {v!r}: 'bead' must be a Bead, got {data['bead']!r}")
-    srcs = sources(G)
+    srcs = [n for n in L.order if L.kind[n] == "source"]
     if not srcs:
         raise SourceError("the network has no node of kind 'source'; add one where the pulse enters")
     for s in srcs:
-        if G.out_degree(s) == 0:
+        n_out = len(L.succ[s])
+        if n_out == 0:
             raise SourceError(f"source {s!r} has no outgoing chain; connect it to the network")
-        if G.out_degree(s) > 1:
+        if n_out > 1:
             raise SourceError(
-                f"source {s!r} has {G.out_degree(s)} outgoing chains; a source feeds exactly one "
+                f"source {s!r} has {n_out} outgoing chains; a source feeds exactly one "
                 "chain (put a split after it)"
             )
         data = G.nodes[s]
@@ -375,26 +436,34 @@ def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
             striker_velocity=data.get("striker_velocity"),
             time=data.get("time"),
         )
-    reached = set(srcs).union(*(nx.descendants(G, s) for s in srcs))
-    for e in exits(G):
-        if e not in reached:
-            roots = sorted(
-                (repr(a) for a in nx.ancestors(G, e) if G.in_degree(a) == 0), key=str
-            )
+    reached = set(srcs)
+    stack = list(srcs)
+    while stack:
+        for s in L.succ[stack.pop()]:
+            if s not in reached:
+                reached.add(s)
+                stack.append(s)
+    for e in L.order:
+        if L.kind[e] == "exit" and e not in reached:
+            roots = sorted((repr(a) for a in nx.ancestors(G, e) if not L.pred[a]), key=str)
             via = f" (its upstream starts at {', '.join(roots)}, not a source)" if roots else ""
             raise UnreachableExitError(
                 f"exit {e!r} is unreachable from every source{via}; connect it downstream of a source"
             )
-    for n, kind in G.nodes(data="kind"):
-        n_in, n_out = G.in_degree(n), G.out_degree(n)
+    for n in L.order:
+        kind, n_in, n_out = L.kind[n], len(L.pred[n]), len(L.succ[n])
         if not _kind_fits(kind, n_in, n_out):
             raise NodeKindError(
                 f"node {n!r} is a {kind} with in-degree {n_in} and out-degree {n_out}; "
                 f"a {kind} needs {_DEGREES[kind]} (this degree fits: {_kind_for(n_in, n_out)})"
             )
-    for u, v in G.edges:
-        _check_closure(G, u, v, length_rtol)
-    for n, kind in G.nodes(data="kind"):
-        _check_bends(G, n, kind)
-        _check_clearance(G, n)
-    return G
+    for e in L.n_beads:
+        _check_closure(L, *e, length_rtol)
+    angles = {}
+    for n in L.order:
+        angles[n] = L.junction_angles(n)
+        _check_bends(L, n, L.kind[n], angles[n])
+        _check_clearance(L, n)
+    L.topo = topo
+    L.angles = angles
+    return L

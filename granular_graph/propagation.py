@@ -53,11 +53,10 @@ import networkx as nx
 
 from . import coefficients as coef
 from .errors import GranularGraphError, UnsupportedJunctionError
-from .network import chain_length, check_excitation, edge_bead, junction_angles, node_bead, node_pos
-from .network import validate as validate_graph
+from .network import check_excitation, validated_layout
 from .solitary import WIDTH_DIAMETERS, _log_speed_offset, striker_amplitude
 
-__all__ = ["Pulse", "ExitRow", "Propagation", "propagate", "DEFAULT_STRIKER_VELOCITY"]
+__all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY"]
 
 DEFAULT_STRIKER_VELOCITY = 0.44
 """m/s, the seed's striker, used when neither the call nor the source sets an excitation."""
@@ -130,8 +129,10 @@ class Propagation:
     leading_only : bool
     n_pulses : int
         Pulses carried over all chains.
-    n_pruned : int
-        Trailing pulses dropped below ``prune_rtol``.
+    dropped : dict
+        Trailing pulses not carried: ``below_prune_rtol``, ``coalesced`` (closer
+        than ``merge_window`` to a larger pulse on the same chain) and
+        ``over_max_pulses``.
     settings : dict
         The tolerances used.
     """
@@ -141,7 +142,7 @@ class Propagation:
     incident: dict
     leading_only: bool
     n_pulses: int
-    n_pruned: int
+    dropped: dict
     settings: dict = field(default_factory=dict)
 
     def exit(self, node) -> ExitRow:
@@ -162,57 +163,105 @@ class Propagation:
             "incident": {str(s): {"amplitude": a, "time": t} for s, (a, t) in self.incident.items()},
             "leading_only": self.leading_only,
             "n_pulses": self.n_pulses,
-            "n_pruned": self.n_pruned,
+            "dropped": dict(self.dropped),
             "settings": dict(self.settings),
         }
 
 
-def _junction_plan(G: nx.DiGraph, n, kind: str):
-    """(kind, coefficient data) of node n, refusing what the seed's coefficients don't cover."""
-    beads = {node_bead(G, n)} | {edge_bead(G, *e) for e in G.in_edges(n)} | {
-        edge_bead(G, *e) for e in G.out_edges(n)
-    }
-    if len(beads) > 1 and kind in ("split", "corner", "merge"):
-        raise UnsupportedJunctionError(
-            f"{kind} {n!r} joins chains of different beads; the seed's coefficients assume one "
-            "bead kind at a junction (give its chains and junction bead the same bead)"
-        )
-    angles = junction_angles(G, n)
-    if kind == "corner":
-        (e_out,) = G.out_edges(n)
-        return coef.log_corner(angles[e_out])
-    if kind == "split":
-        outs = list(G.out_edges(n))
-        if len(outs) != 2 or abs(angles[outs[0]] - angles[outs[1]]) > _ANGLE_TOL:
-            desc = ", ".join(f"{math.degrees(angles[e]):.6g}" for e in outs)
-            raise UnsupportedJunctionError(
-                f"split {n!r} has {len(outs)} branches at {desc} degrees; the seed's T_S covers "
-                "two branches at equal and opposite angles"
-            )
-        return coef.log_split(angles[outs[0]])
-    if kind == "merge":
-        ins = list(G.in_edges(n))
-        return [(e, coef.log_corner(angles[e]), angles[e]) for e in ins]
-    return None
+@dataclass(frozen=True)
+class CompiledScene:
+    """A validated scene as flat lists, for repeated analytic passes.
+
+    Build it with :func:`compile_scene`; :func:`propagate` accepts it in place
+    of the graph and then skips validation and geometry.
+
+    Attributes
+    ----------
+    graph : networkx.DiGraph
+        The scene it was compiled from (for node ids and positions).
+    edges : tuple
+        ``(u, v)`` of chain i.
+    log_length, log_speed, log_width : tuple of float
+        Per chain: log of its junction distance (m), the offset c_i in
+        log V = c_i + log(F)/6 of its beads, and log of its pulse width (m).
+    steps : tuple
+        One entry per node in topological order: ``(node, kind, payload)``.
+    """
+
+    graph: nx.DiGraph
+    edges: tuple
+    log_length: tuple
+    log_speed: tuple
+    log_width: tuple
+    steps: tuple
 
 
-def _excitation(G, s, amplitude, striker_velocity):
-    data = G.nodes[s]
-    (e,) = G.out_edges(s)
-    bead = edge_bead(G, *e)
-    t0 = float(data.get("time", 0.0))
-    if amplitude is not None:
-        return math.log(amplitude), t0
-    if striker_velocity is not None:
-        return math.log(striker_amplitude(bead, striker_velocity)), t0
-    if "amplitude" in data:
-        return math.log(data["amplitude"]), t0
-    v = data.get("striker_velocity", DEFAULT_STRIKER_VELOCITY)
-    return math.log(striker_amplitude(bead, v)), t0
+def compile_scene(G: nx.DiGraph) -> CompiledScene:
+    """Validate ``G`` and turn it into a :class:`CompiledScene`.
+
+    Raises
+    ------
+    GranularGraphError
+        From validation, or :class:`~granular_graph.errors.UnsupportedJunctionError`
+        naming a junction the seed's coefficients do not cover.
+
+    Examples
+    --------
+    >>> from granular_graph.topologies import y_split
+    >>> scene = compile_scene(y_split(35.0))
+    >>> [kind for _, kind, _ in scene.steps]
+    ['source', 'split', 'exit', 'exit']
+    """
+    L = validated_layout(G)
+    edges = tuple(L.n_beads)
+    index = {e: i for i, e in enumerate(edges)}
+    offsets: dict = {}
+    log_speed = []
+    for e in edges:
+        bead = L.edge_bead[e]
+        if bead not in offsets:
+            offsets[bead] = _log_speed_offset(bead)
+        log_speed.append(offsets[bead])
+    log_length = tuple(math.log(L.length(*e)) for e in edges)
+    log_width = tuple(math.log(WIDTH_DIAMETERS * L.edge_bead[e].diameter) for e in edges)
+    steps = []
+    for n in L.topo:
+        kind = L.kind[n]
+        ins = [index[p, n] for p in L.pred[n]]
+        outs = [index[n, s] for s in L.succ[n]]
+        if kind in ("split", "corner", "merge"):
+            bead = L.node_bead[n]
+            if any(L.edge_bead[edges[i]] is not bead and L.edge_bead[edges[i]] != bead for i in ins + outs):
+                raise UnsupportedJunctionError(
+                    f"{kind} {n!r} joins chains of different beads; the seed's coefficients "
+                    "assume one bead kind at a junction (give its chains and junction bead one bead)"
+                )
+        angles = L.angles[n]
+        if kind == "source":
+            data = G.nodes[n]
+            payload = (outs[0], data.get("amplitude"), data.get("striker_velocity"),
+                       float(data.get("time", 0.0)), L.edge_bead[edges[outs[0]]])
+        elif kind == "corner":
+            payload = (ins[0], outs[0], coef.log_corner(angles[edges[outs[0]]]))
+        elif kind == "split":
+            branch = [angles[edges[i]] for i in outs]
+            if len(outs) != 2 or abs(branch[0] - branch[1]) > _ANGLE_TOL:
+                desc = ", ".join(f"{math.degrees(b):.6g}" for b in branch)
+                raise UnsupportedJunctionError(
+                    f"split {n!r} has {len(outs)} branches at {desc} degrees; the seed's T_S covers "
+                    "two branches at equal and opposite angles"
+                )
+            payload = (ins[0], tuple(outs), coef.log_split(branch[0]))
+        elif kind == "merge":
+            payload = (tuple((i, coef.log_corner(angles[edges[i]]), angles[edges[i]]) for i in ins), outs[0])
+        else:  # exit
+            payload = (ins[0], L.pos[n], G.nodes[n].get("r"))
+        steps.append((n, kind, payload))
+    return CompiledScene(G, edges, log_length, tuple(log_speed), log_width, tuple(steps))
 
 
 def propagate(
-    G: nx.DiGraph,
+    G: nx.DiGraph | CompiledScene,
     *,
     amplitude: float | None = None,
     striker_velocity: float | None = None,
@@ -220,14 +269,15 @@ def propagate(
     amplitude_rtol: float = 1e-6,
     merge_window: float = 0.1,
     prune_rtol: float = 1e-3,
-    validate: bool = True,
+    max_pulses: int = 64,
 ) -> Propagation:
-    """Carry pulses through the scene ``G`` (see the module docstring for the physics).
+    """Carry pulses through a scene (see the module docstring for the physics).
 
     Parameters
     ----------
-    G : networkx.DiGraph
-        A scene (:mod:`granular_graph.network`).
+    G : networkx.DiGraph or CompiledScene
+        A scene (:mod:`granular_graph.network`); a graph is validated and
+        compiled first, a :class:`CompiledScene` is used as it is.
     amplitude : float, optional
         Incident particle force (N) at every source; overrides the sources' own.
     striker_velocity : float, optional
@@ -237,131 +287,141 @@ def propagate(
     leading_only : bool
         Carry only the leading pulse of every chain (default), or trailing trains too.
     amplitude_rtol : float
-        Relative amplitude tolerance for two pulses to count as equal at a merge.
+        Two pulses at a merge are equal when their logs differ by at most this
+        (a relative amplitude tolerance).
     merge_window : float
-        Largest arrival-time difference for recombination, as a fraction of the pulse duration.
+        Pulses closer in time than this fraction of the pulse duration coincide:
+        at a merge they may recombine; on one chain only the larger is kept.
     prune_rtol : float
         Trailing pulses below this fraction of their chain's largest pulse are dropped.
-    validate : bool
-        Validate ``G`` first (default).  Pass False only for a graph already validated.
+    max_pulses : int
+        At most this many pulses per chain (the leading one and the largest others).
 
     Returns
     -------
     Propagation
     """
-    if validate:
-        validate_graph(G)
+    scene = G if isinstance(G, CompiledScene) else compile_scene(G)
     check_excitation("propagate", amplitude=amplitude, striker_velocity=striker_velocity)
-    for name, value in (("amplitude_rtol", amplitude_rtol), ("merge_window", merge_window), ("prune_rtol", prune_rtol)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+    for name, value in (("amplitude_rtol", amplitude_rtol), ("merge_window", merge_window),
+                        ("prune_rtol", prune_rtol)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 <= value < math.inf):
             raise GranularGraphError(f"propagate: {name} must be a finite number >= 0, got {value!r}")
+    if isinstance(max_pulses, bool) or not isinstance(max_pulses, int) or max_pulses < 1:
+        raise GranularGraphError(f"propagate: max_pulses must be an integer >= 1, got {max_pulses!r}")
     log_prune = math.log(prune_rtol) if prune_rtol > 0 else -math.inf
-    # Per chain: log of its length, the log-speed offset of its beads, and the log pulse width.
-    geo = {}
-    for u, v in G.edges:
-        bead = edge_bead(G, u, v)
-        geo[u, v] = (math.log(chain_length(G, u, v)), _log_speed_offset(bead), math.log(WIDTH_DIAMETERS * bead.diameter))
-    departing: dict[tuple, list] = {}  # chain -> [(logF, t_start, word)] sorted by time
-    chains: dict[tuple, tuple] = {}
+    log_len, log_speed, log_width = scene.log_length, scene.log_speed, scene.log_width
+    departing: list = [None] * len(scene.edges)  # per chain: [(logF, t_start, word)] by time
+    carried: list = [None] * len(scene.edges)
+    dropped = {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0}
     exit_rows = []
     incident = {}
-    n_pruned = 0
 
-    def arrive(e):
-        log_len, off, _ = geo[e]
-        out = [(lf, t0, t0 + math.exp(log_len - off - lf / 6.0), w) for lf, t0, w in departing.pop(e)]
-        chains[e] = tuple(Pulse(lf, t0, t1, w) for lf, t0, t1, w in out)
+    def arrive(i):
+        lf_t = log_len[i] - log_speed[i]
+        out = [(lf, t0, t0 + math.exp(lf_t - lf / 6.0), w) for lf, t0, w in departing[i]]
+        carried[i] = out
         return out
 
-    def depart(e, pulses):
-        nonlocal n_pruned
+    def depart(i, pulses):
         pulses.sort(key=lambda p: p[1])
-        if leading_only:
-            pulses = pulses[:1]
-        elif len(pulses) > 1:
-            floor = max(p[0] for p in pulses) + log_prune
-            kept = [p for p in pulses if p[0] >= floor]
-            n_pruned += len(pulses) - len(kept)
-            pulses = kept
-        departing[e] = pulses
+        if leading_only or len(pulses) == 1:
+            departing[i] = pulses[:1]
+            return
+        width = log_width[i] - log_speed[i]
+        kept = [pulses[0]]
+        for p in pulses[1:]:
+            q = kept[-1]
+            if p[1] - q[1] <= merge_window * math.exp(width - max(p[0], q[0]) / 6.0):
+                dropped["coalesced"] += 1
+                if p[0] > q[0]:
+                    kept[-1] = p
+            else:
+                kept.append(p)
+        floor = max(p[0] for p in kept) + log_prune
+        pulses = [p for p in kept if p[0] >= floor]
+        dropped["below_prune_rtol"] += len(kept) - len(pulses)
+        if len(pulses) > max_pulses:
+            dropped["over_max_pulses"] += len(pulses) - max_pulses
+            rest = sorted(pulses[1:], key=lambda p: -p[0])[: max_pulses - 1]
+            pulses = [pulses[0]] + sorted(rest, key=lambda p: p[1])
+        departing[i] = pulses
 
-    for n in nx.topological_sort(G):
-        kind = G.nodes[n]["kind"]
-        plan = _junction_plan(G, n, kind)
+    for n, kind, payload in scene.steps:
         if kind == "source":
-            lf, t0 = _excitation(G, n, amplitude, striker_velocity)
-            incident[n] = (math.exp(lf), t0)
-            (e,) = G.out_edges(n)
-            depart(e, [(lf, t0, (0, 0, 0))])
-            continue
-        if kind == "merge":
-            _merge(G, n, plan, arrive, depart, geo, amplitude_rtol, merge_window)
-            continue
-        (e_in,) = G.in_edges(n)
-        arrived = arrive(e_in)
-        if kind == "exit":
-            lf, _, t1, w = arrived[0]
-            data = G.nodes[n]
-            exit_rows.append(
-                ExitRow(n, node_pos(G, n), data.get("r"), math.exp(lf), lf, t1, dict(zip("SCM", w)))
-            )
-            continue
-        for e in G.out_edges(n):
-            if kind == "split":
-                depart(e, [(lf + plan, t1, (w[0] + 1, w[1], w[2])) for lf, _, t1, w in arrived])
-            else:  # corner
-                depart(e, [(lf + plan, t1, (w[0], w[1] + 1, w[2])) for lf, _, t1, w in arrived])
-    order = {n: i for i, n in enumerate(G.nodes)}
+            i, own_amp, own_v, t0, bead = payload
+            if amplitude is not None or striker_velocity is not None:
+                own_amp, own_v = amplitude, striker_velocity
+            if own_amp is not None:
+                f = float(own_amp)
+            else:
+                f = striker_amplitude(bead, DEFAULT_STRIKER_VELOCITY if own_v is None else own_v)
+            incident[n] = (f, t0)
+            departing[i] = [(math.log(f), t0, (0, 0, 0))]
+        elif kind == "corner":
+            i, o, lt = payload
+            depart(o, [(lf + lt, t1, (w[0], w[1] + 1, w[2])) for lf, _, t1, w in arrive(i)])
+        elif kind == "split":
+            i, outs, lt = payload
+            arrived = arrive(i)
+            for o in outs:
+                depart(o, [(lf + lt, t1, (w[0] + 1, w[1], w[2])) for lf, _, t1, w in arrived])
+        elif kind == "merge":
+            depart(payload[1], _merge(n, payload[0], arrive, log_width, log_speed,
+                                      amplitude_rtol, merge_window))
+        else:
+            i, pos, r = payload
+            lf, _, t1, w = arrive(i)[0]
+            exit_rows.append(ExitRow(n, pos, r, math.exp(lf), lf, t1, {"S": w[0], "C": w[1], "M": w[2]}))
+    order = {n: k for k, n in enumerate(scene.graph)}
     exit_rows.sort(key=lambda row: order[row.node])
-    chains = {e: chains[e] for e in G.edges}
+    chains = {e: tuple(Pulse(*p) for p in carried[i]) for i, e in enumerate(scene.edges)}
     return Propagation(
         chains=chains,
         exits=tuple(exit_rows),
         incident=incident,
         leading_only=leading_only,
-        n_pulses=sum(len(p) for p in chains.values()),
-        n_pruned=n_pruned,
-        settings={"amplitude_rtol": amplitude_rtol, "merge_window": merge_window, "prune_rtol": prune_rtol},
+        n_pulses=sum(len(p) for p in carried),
+        dropped=dropped,
+        settings={"amplitude_rtol": amplitude_rtol, "merge_window": merge_window,
+                  "prune_rtol": prune_rtol, "max_pulses": max_pulses},
     )
 
 
-def _merge(G, n, plan, arrive, depart, geo, amplitude_rtol, merge_window):
-    """Recombine equal coincident pulses with T_M, pass the others with T_C of their bend."""
-    events = []  # (t_arrival, logF, word, input index)
-    for i, (e, _, _) in enumerate(plan):
-        events.extend((t1, lf, w, i) for lf, _, t1, w in arrive(e))
+def _merge(n, inputs, arrive, log_width, log_speed, amplitude_rtol, merge_window):
+    """Outgoing pulses of merge ``n``: equal coincident pairs recombine (T_M), the rest pass (T_C)."""
+    events = []  # (t_arrival, logF, word, input position)
+    for k, (i, _, _) in enumerate(inputs):
+        events.extend((t1, lf, w, k) for lf, _, t1, w in arrive(i))
     events.sort(key=lambda ev: ev[0])
-    (e_out,) = G.out_edges(n)
     used = [False] * len(events)
     out = []
-    for a, (ta, lfa, wa, ia) in enumerate(events):
+    for a, (ta, lfa, wa, ka) in enumerate(events):
         if used[a]:
             continue
         used[a] = True
-        # The pulse duration (width / speed) of this pulse on its own chain sets the window.
-        log_len, off, log_width = geo[plan[ia][0]]
-        window = merge_window * math.exp(log_width - off - lfa / 6.0)
-        partners = [
-            b
-            for b in range(a + 1, len(events))
-            if not used[b]
-            and events[b][3] != ia
-            and events[b][0] - ta <= window
-            and abs(events[b][1] - lfa) <= amplitude_rtol
-        ]
+        i = inputs[ka][0]
+        window = merge_window * math.exp(log_width[i] - log_speed[i] - lfa / 6.0)
+        partners = []
+        for b in range(a + 1, len(events)):
+            tb, lfb, _, kb = events[b]
+            if tb - ta > window:
+                break
+            if not used[b] and kb != ka and abs(lfb - lfa) <= amplitude_rtol:
+                partners.append(b)
         if not partners:
-            out.append((lfa + plan[ia][1], ta, (wa[0], wa[1] + 1, wa[2])))
+            out.append((lfa + inputs[ka][1], ta, (wa[0], wa[1] + 1, wa[2])))
             continue
         b = partners[0]
-        ib = events[b][3]
-        alpha_a, alpha_b = plan[ia][2], plan[ib][2]
-        if len({events[p][3] for p in partners}) > 1 or abs(alpha_a - alpha_b) > _ANGLE_TOL:
+        kb = events[b][3]
+        alpha_a, alpha_b = inputs[ka][2], inputs[kb][2]
+        n_chains = 1 + len({events[p][3] for p in partners})
+        if n_chains > 2 or abs(alpha_a - alpha_b) > _ANGLE_TOL:
             raise UnsupportedJunctionError(
-                f"merge {n!r}: equal pulses arrive together from "
-                f"{1 + len({events[p][3] for p in partners})} chains at bends "
+                f"merge {n!r}: equal pulses arrive together from {n_chains} chains at bends "
                 f"{math.degrees(alpha_a):.6g} and {math.degrees(alpha_b):.6g} degrees; the seed's "
                 "T_M covers two equal pulses at equal and opposite bends"
             )
         used[b] = True
         out.append((lfa + coef.log_recombine(alpha_a), events[b][0], (wa[0], wa[1], wa[2] + 1)))
-    depart(e_out, out)
+    return out
