@@ -46,9 +46,9 @@ were computed once by integrating a 70-bead chain to 1e-12 relative tolerance
 ``tests/test_solitary.py``).  By the scaling symmetry of the Hertz chain they
 are the same for every material, size and amplitude:
 
-* ``PARTICLE_TO_CONTACT = F / F_m = 0.707324`` (the continuum profile would give
+* ``PARTICLE_TO_CONTACT = F / F_m = 0.7073239`` (the continuum profile would give
   :math:`\cos^6(\sqrt{10}/10) = 0.737`);
-* ``DISCRETE_SPEED_RATIO = 1.012397``: the discrete wave at a given ``F_m``
+* ``DISCRETE_SPEED_RATIO = 1.0123974``: the discrete wave at a given ``F_m``
   travels 1.24 % faster than the long-wave :math:`V_s`.  Arrival times use the
   discrete speed (:func:`wave_speed`); :func:`long_wave_speed` is the formula.
 
@@ -121,10 +121,10 @@ V_EFF_RATIO = 2.0 * _ENERGY / _MOMENTUM
 SEED_M_EFF_RATIO = 1.345
 SEED_V_EFF_RATIO = 1.385
 
-PARTICLE_TO_CONTACT = 0.707324
+PARTICLE_TO_CONTACT = 0.7073239
 """Particle force over maximum contact force of the exact discrete solitary wave (measured)."""
 
-DISCRETE_SPEED_RATIO = 1.012397
+DISCRETE_SPEED_RATIO = 1.0123974
 """Speed of the exact discrete solitary wave over the long-wave V_s at equal F_m (measured)."""
 
 
