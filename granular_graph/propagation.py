@@ -24,9 +24,14 @@ Physics
   goes on as through a corner of its own bend, T_C ("corner fallback"): with
   ``leading_only=True`` (default) only the first arrival goes on, otherwise the
   later ones follow it as a trailing train.
-* Trailing trains are pruned: a pulse below ``prune_rtol`` times the largest
-  pulse on its chain is dropped (and counted).  Trailing pulses come only from
-  the forward paths of the DAG; reflected pulses and the secondary trains a
+* Trailing trains are bounded, and what is dropped is counted in
+  ``Propagation.dropped``: two trailing pulses on one chain closer than
+  ``merge_window`` pulse durations cannot be told apart and only the larger is
+  kept (the leading pulse is never coalesced, so it is always the leading
+  pass's pulse); a pulse below ``prune_rtol`` times the largest pulse on its
+  chain is dropped; at most ``max_pulses`` pulses per chain are kept (the
+  leading one and the largest others).  Trailing pulses come only from the
+  forward paths of the DAG; reflected pulses and the secondary trains a
   recombination emits are not modelled.
 * Amplitudes are carried as natural logs, so nothing underflows (an incident
   1e-300 N pulse through 200 levels stays finite) and mirror paths add the same
@@ -131,7 +136,7 @@ class Propagation:
         Pulses carried over all chains.
     dropped : dict
         Trailing pulses not carried: ``below_prune_rtol``, ``coalesced`` (closer
-        than ``merge_window`` to a larger pulse on the same chain) and
+        than ``merge_window`` to a larger trailing pulse on the same chain) and
         ``over_max_pulses``.
     settings : dict
         The tolerances used.
@@ -324,7 +329,9 @@ def propagate(
         return out
 
     def depart(i, pulses):
-        pulses.sort(key=lambda p: p[1])
+        # A total order (time, then size, then path) so that mirror-image chains,
+        # which carry identical pulses in another input order, stay identical.
+        pulses.sort(key=lambda p: (p[1], -p[0], p[2]))
         if leading_only or len(pulses) == 1:
             departing[i] = pulses[:1]
             return
@@ -332,7 +339,8 @@ def propagate(
         kept = [pulses[0]]
         for p in pulses[1:]:
             q = kept[-1]
-            if p[1] - q[1] <= merge_window * math.exp(width - max(p[0], q[0]) / 6.0):
+            # The leading pulse is never coalesced, so it is the leading pass's pulse.
+            if len(kept) > 1 and p[1] - q[1] <= merge_window * math.exp(width - max(p[0], q[0]) / 6.0):
                 dropped["coalesced"] += 1
                 if p[0] > q[0]:
                     kept[-1] = p
@@ -343,8 +351,8 @@ def propagate(
         dropped["below_prune_rtol"] += len(kept) - len(pulses)
         if len(pulses) > max_pulses:
             dropped["over_max_pulses"] += len(pulses) - max_pulses
-            rest = sorted(pulses[1:], key=lambda p: -p[0])[: max_pulses - 1]
-            pulses = [pulses[0]] + sorted(rest, key=lambda p: p[1])
+            rest = sorted(pulses[1:], key=lambda p: (-p[0], p[1], p[2]))[: max_pulses - 1]
+            pulses = [pulses[0]] + sorted(rest, key=lambda p: (p[1], -p[0], p[2]))
         departing[i] = pulses
 
     for n, kind, payload in scene.steps:
@@ -393,7 +401,7 @@ def _merge(n, inputs, arrive, log_width, log_speed, amplitude_rtol, merge_window
     events = []  # (t_arrival, logF, word, input position)
     for k, (i, _, _) in enumerate(inputs):
         events.extend((t1, lf, w, k) for lf, _, t1, w in arrive(i))
-    events.sort(key=lambda ev: ev[0])
+    events.sort(key=lambda ev: (ev[0], -ev[1], ev[2]))
     used = [False] * len(events)
     out = []
     for a, (ta, lfa, wa, ka) in enumerate(events):

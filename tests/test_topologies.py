@@ -1,0 +1,158 @@
+"""Builders (geometry closes, the seed's paper network), scene specs and TOML files."""
+
+import math
+from collections import Counter
+
+import networkx as nx
+import pytest
+
+from granular_graph.errors import ClearanceError, GranularGraphError, SceneError
+from granular_graph.materials import DEFAULT_BEAD, VEROCLEAR
+from granular_graph.network import Layout
+from granular_graph.topologies import BUILDERS, chain, corner, from_spec, load_scene, paper_network, y_merge, y_split
+
+D = DEFAULT_BEAD.diameter
+
+
+def assert_closes(G):
+    L = Layout(G)
+    for (u, v), nb in L.n_beads.items():
+        assert L.length(u, v) == pytest.approx((nb + 1) * D, rel=1e-12), (u, v)
+
+
+@pytest.mark.parametrize(
+    "G",
+    [chain(7), corner(50.0, 3, 4), y_split(33.0, 5, 9), y_merge(40.0, 8, 2)]
+    + [paper_network(n, alpha_deg=a, branch_beads=b) for n in (1, 2, 5) for a in (30.0, 45.0) for b in (0, 6, 16)],
+    ids=lambda G: G.graph["name"],
+)
+def test_builders_return_geometry_that_closes(G):
+    assert_closes(G)
+
+
+@pytest.mark.parametrize("levels", [1, 2, 3, 4, 7])
+def test_paper_network_has_the_seeds_lattice(levels):
+    G = paper_network(levels)
+    kinds = Counter(k for _, k in G.nodes(data="kind"))
+    n = levels
+    assert kinds["source"] == 1 and kinds["exit"] == n + 1
+    assert kinds["split"] == n * (n + 1) // 2
+    assert kinds["corner"] == 2 * n and kinds["merge"] == (n - 1) * n // 2
+    r = sorted(G.nodes[e]["r"] for e, k in G.nodes(data="kind") if k == "exit")
+    assert r == pytest.approx([-0.5 + j / n for j in range(n + 1)])
+    # Every path from the source to an exit meets exactly N splits.
+    for e in (e for e, k in G.nodes(data="kind") if k == "exit"):
+        path = nx.shortest_path(G, "source", e)
+        assert sum(G.nodes[p]["kind"] == "split" for p in path) == n
+
+
+def test_paper_network_exits_mirror_about_the_axis():
+    G = paper_network(5, alpha_deg=37.0)
+    for j in range(6):
+        x1, y1 = G.nodes[f"exit.{j}"]["pos"]
+        x2, y2 = G.nodes[f"exit.{5 - j}"]["pos"]
+        assert x1 == pytest.approx(x2, rel=1e-14) and y1 == pytest.approx(-y2, abs=1e-15)
+
+
+def test_lattice_nodes_are_corners_on_the_sides_and_merges_inside():
+    G = paper_network(4)
+    assert G.nodes["node.4.0"]["kind"] == "corner" and G.nodes["node.4.4"]["kind"] == "corner"
+    assert all(G.nodes[f"node.4.{j}"]["kind"] == "merge" for j in (1, 2, 3))
+    # each lattice node is followed by a split (until the last level)
+    assert all(G.nodes[next(iter(G.successors(f"node.3.{j}")))]["kind"] == "split" for j in range(4))
+
+
+def test_paper_network_below_30_degrees_is_refused_by_the_clearance_check():
+    with pytest.raises(ClearanceError):
+        paper_network(2, alpha_deg=29.0)
+
+
+@pytest.mark.parametrize("kwargs, key", [({"levels": 0}, "levels"), ({"levels": 2, "alpha_deg": 95.0}, "alpha_deg"),
+                                         ({"levels": 2, "branch_beads": -1}, "branch_beads"),
+                                         ({"levels": 2.5}, "levels")])
+def test_bad_builder_arguments_name_the_argument(kwargs, key):
+    with pytest.raises(GranularGraphError, match=key):
+        paper_network(**kwargs)
+
+
+def test_y_merge_has_two_synchronised_sources():
+    G = y_merge(35.0)
+    srcs = [n for n, k in G.nodes(data="kind") if k == "source"]
+    assert len(srcs) == 2 and all(G.nodes[s]["time"] == 0.0 for s in srcs)
+
+
+def test_from_spec_builder_with_bead_and_source():
+    G = from_spec({"network": {"builder": "paper_network", "levels": 3, "alpha_deg": 40.0, "branch_beads": 16},
+                   "bead": {"material": "veroclear", "diameter": 0.01},
+                   "source": {"striker_velocity": 0.3}})
+    assert G.graph["bead"].material is VEROCLEAR and G.graph["bead"].diameter == 0.01
+    assert G.nodes["source"]["striker_velocity"] == 0.3
+    assert Layout(G).length("source", "split.0.0") == pytest.approx(11 * 0.01)  # D = 10 mm
+
+
+def test_from_spec_custom_material_table():
+    G = from_spec({"network": {"builder": "chain", "n_beads": 4},
+                   "bead": {"material": {"name": "brass", "density": 8500.0, "youngs_modulus": 100e9,
+                                         "poisson_ratio": 0.34}, "diameter": 0.005}})
+    assert G.graph["bead"].material.name == "brass"
+
+
+def test_from_spec_explicit_nodes_and_edges():
+    spec = {"nodes": [{"id": "s", "kind": "source", "pos": [0.0, 0.0], "amplitude": 12.0},
+                      {"id": "e", "kind": "exit", "pos": [6 * D, 0.0]}],
+            "edges": [{"u": "s", "v": "e", "n_beads": 5}]}
+    G = from_spec(spec)
+    assert G.nodes["s"]["amplitude"] == 12.0 and G.nodes["e"]["pos"] == (6 * D, 0.0)
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ({"network": {"builder": "paper_network", "levels": 2, "alpha": 35}}, r"network\.alpha: not a parameter"),
+        ({"network": {"builder": "lens"}}, r"network\.builder = 'lens' is unknown; valid builders: chain"),
+        ({"network": {"levels": 2}}, r"network\.builder is missing"),
+        ({"network": {"builder": "chain"}, "colour": 1}, r"scene\.colour: unknown key"),
+        ({"network": {"builder": "chain"}, "bead": {"material": "brass"}}, r"bead: unknown material 'brass'"),
+        ({"network": {"builder": "chain"}, "bead": {"size": 1}}, r"bead\.size: unknown key"),
+        ({"network": {"builder": "chain"}, "source": {"speed": 1}}, r"source\.speed: unknown key"),
+        ({"network": {"builder": "chain"}, "source": {"striker_velocity": -1}}, r"striker_velocity must be"),
+        ({"network": {"builder": "paper_network"}}, r"network \(paper_network\).*levels"),
+        ({"network": {"builder": "paper_network", "levels": 2, "alpha_deg": 20}}, r"network: at junction"),
+        ({"nodes": [{"id": "s", "kind": "source", "pos": [0, 0]}], "edges": [{"u": "s", "v": "x", "n_beads": 1}]},
+         r"edges\[0\]\.v = 'x' is not the id of any node"),
+        ({"nodes": [{"id": "s", "kind": "source"}], "edges": []}, r"nodes\[0\]\.pos is missing"),
+        ({"nodes": [{"id": "s", "kind": "source", "pos": [0, 0], "mass": 1}], "edges": []}, r"nodes\[0\]\.mass"),
+        ({}, r"either a \[network\] table"),
+    ],
+)
+def test_bad_specs_name_the_offending_key(spec, match):
+    with pytest.raises(SceneError, match=match):
+        from_spec(spec)
+
+
+def test_load_scene_reads_toml(tmp_path):
+    p = tmp_path / "net.toml"
+    p.write_text('[network]\nbuilder = "paper_network"\nlevels = 4\nalpha_deg = 35.0\nbranch_beads = 16\n'
+                 '[source]\nstriker_velocity = 0.44\n')
+    G = load_scene(p)
+    assert G.graph["name"].startswith("paper_network(4") and G.number_of_nodes() == 1 + 10 + 14 + 5
+
+
+def test_load_scene_errors_name_the_file(tmp_path):
+    with pytest.raises(SceneError, match=r"scene file '.*missing.toml'"):
+        load_scene(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[network\nbuilder=1")
+    with pytest.raises(SceneError, match=r"bad.toml' is not valid TOML"):
+        load_scene(bad)
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text('[network]\nbuilder = "chain"\nlength = 3\n')
+    with pytest.raises(SceneError, match=r"wrong.toml': network\.length"):
+        load_scene(wrong)
+
+
+def test_every_builder_is_reachable_from_a_scene():
+    assert set(BUILDERS) == {"chain", "corner", "y_split", "y_merge", "paper_network"}
+    for name in BUILDERS:
+        spec = {"network": {"builder": name, **({"levels": 2} if name == "paper_network" else {})}}
+        assert from_spec(spec).number_of_nodes() >= 2
