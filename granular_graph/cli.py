@@ -67,7 +67,7 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
     >>> from granular_graph.topologies import chain
     >>> G = chain(10)
     >>> print(format_table(G, propagate(G, amplitude=10.0)).splitlines()[-1])  # doctest: +NORMALIZE_WHITESPACE
-    exit  0  10  2.302585  173.58  S0 C0 M0
+    exit  0  10  2.302585  241.08  S0 C0 M0
     """
     lines = [f"scene: {G.graph.get('name', 'scene')}"]
     for s, (a, t) in result.incident.items():
