@@ -1,0 +1,109 @@
+"""The granular-graph command: tables, JSON, plots, and one-line errors with exit code 2."""
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from granular_graph import coefficients as coef
+from granular_graph.cli import main
+from granular_graph.solitary import striker_amplitude
+from granular_graph.materials import DEFAULT_BEAD
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_demo_prints_the_paper_network_n4_table(capsys):
+    code, out, err = run(capsys, "demo")
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[0].startswith("scene: paper_network(4, alpha_deg=35.0")
+    rows = [l.split() for l in lines if l.startswith("exit.")]
+    assert [r[0] for r in rows] == [f"exit.{j}" for j in range(5)]
+    f_i = striker_amplitude(DEFAULT_BEAD, 0.44)
+    a = math.radians(35.0)
+    middle = f_i * (coef.split(a) ** 2 * coef.corner(a) * coef.recombine(a)) ** 2
+    assert float(rows[2][2]) == pytest.approx(middle, rel=1e-5)
+    assert rows[2][5:] == ["S4", "C2", "M2"]
+
+
+def test_predict_json_has_the_documented_exits_schema(capsys):
+    code, out, _ = run(capsys, "predict", "examples/paper_n4.toml", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert [e["node"] for e in doc["exits"]] == [f"exit.{j}" for j in range(5)]
+    for e in doc["exits"]:
+        assert set(e) == {"node", "pos", "r", "amplitude", "log_amplitude", "time", "path"}
+        assert isinstance(e["node"], str) and len(e["pos"]) == 2 and set(e["path"]) == {"S", "C", "M"}
+        assert e["amplitude"] == pytest.approx(math.exp(e["log_amplitude"]), rel=1e-12)
+    assert doc["exits"][0]["r"] == 0.5 and doc["exits"][4]["r"] == -0.5
+
+
+def test_explicit_scene_prints_null_r(capsys):
+    code, out, _ = run(capsys, "predict", "examples/corner_explicit.toml", "--json")
+    doc = json.loads(out)
+    assert doc["exits"][0]["r"] is None
+    assert doc["exits"][0]["amplitude"] == pytest.approx(48.7 * coef.corner(math.radians(40.0)), rel=1e-9)
+
+
+def test_overrides_and_trailing(capsys):
+    _, out, _ = run(capsys, "predict", "examples/paper_n4.toml", "--json", "--amplitude", "10", "--trailing")
+    doc = json.loads(out)
+    assert doc["incident"]["source"]["amplitude"] == 10.0 and doc["leading_only"] is False
+    _, out, _ = run(capsys, "demo", "--json", "--striker-velocity", "0.88")
+    assert json.loads(out)["incident"]["source"]["amplitude"] == pytest.approx(
+        striker_amplitude(DEFAULT_BEAD, 0.88))
+
+
+def test_underflowing_amplitude_prints_valid_json(capsys, tmp_path):
+    scene = tmp_path / "deep.toml"
+    scene.write_text('[network]\nbuilder = "paper_network"\nlevels = 100\n[source]\namplitude = 1e-300\n')
+    code, out, _ = run(capsys, "predict", str(scene), "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["exits"][0]["amplitude"] == 0.0 and math.isfinite(doc["exits"][0]["log_amplitude"])
+
+
+def test_plot_writes_a_png(capsys, tmp_path):
+    png = tmp_path / "net.png"
+    code, out, _ = run(capsys, "predict", "examples/paper_n4.toml", "--plot", str(png))
+    assert code == 0 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"plot written to {png}" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["predict", "examples/none.toml"], "scene file 'examples/none.toml': No such file or directory"),
+        (["demo", "--bogus"], "unrecognized arguments: --bogus"),
+        (["frobnicate"], "invalid choice: 'frobnicate'"),
+        ([], "the following arguments are required: COMMAND"),
+        (["demo", "--amplitude", "abc"], "argument --amplitude: invalid float value: 'abc'"),
+        (["demo", "--amplitude", "-3"], "propagate: amplitude must be a finite number > 0 (N), got -3.0"),
+        (["demo", "--amplitude", "1", "--striker-velocity", "1"], "not allowed with argument"),
+        (["demo", "--plot", "out.txt"], "--plot out.txt: give a .png file name"),
+        (["demo", "--plot", "/nonexistent/dir/x.png"], "--plot /nonexistent/dir/x.png:"),
+    ],
+)
+def test_user_errors_print_one_line_and_exit_2(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("granular-graph: error: ") and message in err
+
+
+def test_bad_scene_file_names_the_key(capsys, tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[network]\nbuilder = "paper_network"\nlevels = 2\nalpha = 35\n')
+    code, _, err = run(capsys, "predict", str(scene))
+    assert code == 2 and "network.alpha: not a parameter of paper_network" in err
+
+
+def test_installed_command_runs_without_traceback():
+    proc = subprocess.run([sys.executable, "-m", "granular_graph.cli", "predict", "nope.toml"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
