@@ -229,6 +229,15 @@ def compile_scene(G: nx.DiGraph) -> CompiledScene:
         log_speed.append(offsets[bead])
     log_length = tuple(math.log(L.length(*e)) for e in edges)
     log_width = tuple(math.log(WIDTH_DIAMETERS * L.edge_bead[e].diameter) for e in edges)
+    memo: dict = {}
+
+    def log_t(fn, angle):
+        # Junctions of a lattice share their angles; evaluate each coefficient once.
+        key = (fn, angle)
+        if key not in memo:
+            memo[key] = fn(angle)
+        return memo[key]
+
     steps = []
     for n in L.topo:
         kind = L.kind[n]
@@ -247,7 +256,7 @@ def compile_scene(G: nx.DiGraph) -> CompiledScene:
             payload = (outs[0], data.get("amplitude"), data.get("striker_velocity"),
                        float(data.get("time", 0.0)), L.edge_bead[edges[outs[0]]])
         elif kind == "corner":
-            payload = (ins[0], outs[0], coef.log_corner(angles[edges[outs[0]]]))
+            payload = (ins[0], outs[0], log_t(coef.log_corner, angles[edges[outs[0]]]))
         elif kind == "split":
             branch = [angles[edges[i]] for i in outs]
             if len(outs) != 2 or abs(branch[0] - branch[1]) > _ANGLE_TOL:
@@ -256,9 +265,9 @@ def compile_scene(G: nx.DiGraph) -> CompiledScene:
                     f"split {n!r} has {len(outs)} branches at {desc} degrees; the seed's T_S covers "
                     "two branches at equal and opposite angles"
                 )
-            payload = (ins[0], tuple(outs), coef.log_split(branch[0]))
+            payload = (ins[0], tuple(outs), log_t(coef.log_split, branch[0]))
         elif kind == "merge":
-            payload = (tuple((i, coef.log_corner(angles[edges[i]]), angles[edges[i]]) for i in ins), outs[0])
+            payload = (tuple((i, log_t(coef.log_corner, angles[edges[i]]), angles[edges[i]]) for i in ins), outs[0])
         else:  # exit
             payload = (ins[0], L.pos[n], G.nodes[n].get("r"))
         steps.append((n, kind, payload))
