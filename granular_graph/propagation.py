@@ -59,7 +59,7 @@ import networkx as nx
 from . import coefficients as coef
 from .errors import GranularGraphError, UnsupportedJunctionError
 from .network import check_excitation, validated_layout
-from .solitary import WIDTH_DIAMETERS, _log_speed_offset, striker_amplitude
+from .solitary import log_wave_speed, pulse_width, striker_amplitude
 
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY"]
 
@@ -225,10 +225,10 @@ def compile_scene(G: nx.DiGraph) -> CompiledScene:
     for e in edges:
         bead = L.edge_bead[e]
         if bead not in offsets:
-            offsets[bead] = _log_speed_offset(bead)
+            offsets[bead] = log_wave_speed(bead, 0.0)  # log V = offset + log(F) / 6
         log_speed.append(offsets[bead])
     log_length = tuple(math.log(L.length(*e)) for e in edges)
-    log_width = tuple(math.log(WIDTH_DIAMETERS * L.edge_bead[e].diameter) for e in edges)
+    log_width = tuple(math.log(pulse_width(L.edge_bead[e])) for e in edges)
     memo: dict = {}
 
     def log_t(fn, angle):
