@@ -270,6 +270,23 @@ class Layout:
         bx, by = self.vector(*second)
         return abs(math.atan2(ax * by - ay * bx, ax * bx + ay * by))
 
+    def chain_beads(self, u, v) -> list[tuple[float, float]]:
+        """Centres of the ``n_beads`` beads of chain ``u -> v``, from ``u`` on.
+
+        The k-th bead (from 0) sits ``R_u + (k + 1/2) D`` from ``u``'s centre,
+        so neighbours touch and the chain closes on ``v``.
+        """
+        d = self.edge_bead[u, v].diameter
+        dx, dy = self.vector(u, v)
+        length = math.hypot(dx, dy)
+        x0, y0 = self.pos[u]
+        ru = self.node_bead[u].radius
+        out = []
+        for k in range(self.n_beads[u, v]):
+            s = (ru + (k + 0.5) * d) / length
+            out.append((x0 + s * dx, y0 + s * dy))
+        return out
+
     def junction_angles(self, n) -> dict[tuple, float]:
         ins = [(p, n) for p in self.pred[n]]
         outs = [(n, s) for s in self.succ[n]]

@@ -38,14 +38,9 @@ def bead_centres(G: nx.DiGraph) -> list[tuple[str, object, float, float, float]]
     """
     L = Layout(G)
     out = [("node", n, *L.pos[n], L.node_bead[n].radius) for n in L.order]
-    for (u, v), nb in L.n_beads.items():
-        d = L.edge_bead[u, v].diameter
-        dx, dy = L.vector(u, v)
-        length = math.hypot(dx, dy)
-        x0, y0 = L.pos[u]
-        for k in range(nb):
-            s = (L.node_bead[u].radius + (k + 0.5) * d) / length
-            out.append(("chain", (u, v), x0 + s * dx, y0 + s * dy, 0.5 * d))
+    for e in L.n_beads:
+        r = L.edge_bead[e].radius
+        out.extend(("chain", e, x, y, r) for x, y in L.chain_beads(*e))
     return out
 
 

@@ -1,0 +1,378 @@
+r"""Graph -> flat arrays: the one place that knows both the scene and the DEM.
+
+Contract
+--------
+:func:`build_model` turns a validated scene into a frozen :class:`DemModel` of
+numpy arrays (positions, velocities, masses, radii, contact pairs with their
+Hertz stiffness, walls) that the numba kernels integrate without ever seeing a
+graph.  Beads start with zero overlap everywhere; a geometry in which two
+beads overlap is refused, naming both beads.
+
+Beads
+    Every junction bead (at its node's ``pos``, z = 0) and every chain bead
+    (:meth:`~granular_graph.network.Layout.chain_beads`), then the beads the
+    DEM adds: a **striker** behind each source (``source="striker"``), **ghost**
+    beads carrying an injected ideal solitary wave (``source="inject"``), and
+    **extension** beads beyond each exit (``exit="extend"``).
+
+Contacts
+    Neighbours along every chain, each junction bead with the end bead of every
+    chain it joins, plus every other pair that starts within ``contact_gap``
+    bead diameters of touching (branches close to a junction).  The list is
+    fixed for the run: displacements stay far below a diameter.
+
+Walls (immovable bodies of infinite radius, material ``wall``)
+    ``3d`` (the seed's v-channel): every bead rests in two planes through its
+    chain's axis, at 45 degrees to the network plane, touching it.  ``2d``
+    (beads in the plane): two lateral walls along the axis, touching the bead.
+    A junction bead's channel runs along its main axis (a split's incoming
+    chain, a merge's outgoing chain, a corner's bisector); a corner bead is
+    also backed on the outside of its bend by a wall normal to the bisector.
+    Each wall acts on its own bead only, so channels never cut other chains.
+    ``exit="sensor"`` adds a flat sensor wall (material ``sensor``) touching
+    each exit bead on its far side.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import ExcitationError, GeometryError, GranularGraphError
+from ..materials import VEROCLEAR, Bead, Material, bead_bead_stiffness, bead_wall_stiffness
+from ..network import validated_layout
+from ..solitary import striker_amplitude
+
+__all__ = ["DemModel", "build_model", "MODES", "SOURCES", "EXITS"]
+
+MODES = ("3d", "2d")
+SOURCES = ("striker", "inject")
+EXITS = ("free", "sensor", "extend")
+
+_OVERLAP_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class DemModel:
+    """A scene as flat arrays (SI units; ``n`` beads, ``m`` contacts, ``w`` walls).
+
+    Attributes
+    ----------
+    mode : str
+        ``"3d"`` or ``"2d"``.
+    pos, vel : ndarray, shape (n, 3)
+        Initial bead centres and velocities (z = 0 in the network plane).
+    mass, radius : ndarray, shape (n,)
+    contact_i, contact_j : ndarray of int64, shape (m,)
+    contact_k : ndarray, shape (m,)
+        Hertz stiffness K_ij (F = K delta^(3/2)).
+    contact_r : ndarray, shape (m,)
+        R_i + R_j, the centre distance below which the pair overlaps.
+    wall_bead : ndarray of int64, shape (w,)
+    wall_normal : ndarray, shape (w, 3)
+        Unit normal pointing from the wall into its bead.
+    wall_offset : ndarray, shape (w,)
+        d in the overlap delta = R - (normal . x - d).
+    wall_k, wall_r : ndarray, shape (w,)
+        Stiffness and bead radius of every wall contact.
+    labels : tuple
+        Per bead: ``("node", id)``, ``("chain", (u, v), k)``, ``("striker", source)``,
+        ``("ghost", source, k)`` or ``("extension", exit, k)``.
+    node_bead : dict
+        Node id -> bead index.
+    chain_beads : dict
+        ``(u, v)`` -> int64 array of its beads' indices, in order from u.
+    """
+
+    mode: str
+    pos: np.ndarray
+    vel: np.ndarray
+    mass: np.ndarray
+    radius: np.ndarray
+    contact_i: np.ndarray
+    contact_j: np.ndarray
+    contact_k: np.ndarray
+    contact_r: np.ndarray
+    wall_bead: np.ndarray
+    wall_normal: np.ndarray
+    wall_offset: np.ndarray
+    wall_k: np.ndarray
+    wall_r: np.ndarray
+    labels: tuple
+    node_bead: dict
+    chain_beads: dict
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def n_beads(self) -> int:
+        return len(self.mass)
+
+    def describe(self, i: int) -> str:
+        """A bead's label in words, for messages."""
+        lab = self.labels[i]
+        if lab[0] == "node":
+            return f"junction bead {lab[1]!r}"
+        if lab[0] == "chain":
+            (u, v), k = lab[1], lab[2]
+            return f"bead {k + 1} of chain {u!r} -> {v!r}"
+        return f"{lab[0]} bead {lab[2] + 1 if len(lab) > 2 else ''} of {lab[1]!r}".replace("  ", " ")
+
+
+def _unit(x, y):
+    n = math.hypot(x, y)
+    return x / n, y / n
+
+
+class _Beads:
+    """Growable bead table."""
+
+    def __init__(self):
+        self.pos, self.vel, self.bead, self.label, self.axis = [], [], [], [], []
+
+    def add(self, xy, bead: Bead, label, axis, vel=(0.0, 0.0)):
+        self.pos.append((xy[0], xy[1], 0.0))
+        self.vel.append((vel[0], vel[1], 0.0))
+        self.bead.append(bead)
+        self.label.append(label)
+        self.axis.append(axis)  # the channel direction that holds the bead (unit, in-plane)
+        return len(self.pos) - 1
+
+
+def _solitary_profile(bead: Bead, amplitude: float):
+    """Overlaps (behind the peak bead first) and velocities of an ideal discrete solitary wave.
+
+    Taken from a short 1D run of the kernels themselves, scaled exactly by the
+    Hertz chain's symmetry (overlap ~ F^(2/3), velocity ~ F^(5/6)).
+    """
+    from .simulate import discrete_wave_profile
+
+    overlaps, velocities, f_ref = discrete_wave_profile(bead)
+    s = amplitude / f_ref
+    return overlaps * s ** (2.0 / 3.0), velocities * s ** (5.0 / 6.0)
+
+
+def build_model(
+    G: nx.DiGraph,
+    *,
+    mode: str = "3d",
+    wall: Material = VEROCLEAR,
+    source: str = "striker",
+    striker_velocity: float | None = None,
+    amplitude: float | None = None,
+    exit: str = "free",
+    sensor: Material | None = None,
+    extension_beads: int = 5,
+    contact_gap: float = 0.05,
+) -> DemModel:
+    """Compile the scene ``G`` into a :class:`DemModel`.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph
+        A valid scene.
+    mode : {"3d", "2d"}
+        The seed's v-channel in 3D, or beads confined to the plane by lateral walls.
+    wall : Material
+        Channel material (default the seed's VeroClear).
+    source : {"striker", "inject"}
+        A striker bead like the source's chain beads, or an ideal solitary wave
+        injected just upstream of each source.
+    striker_velocity, amplitude : float, optional
+        Override every source's excitation (m/s for a striker, N for an injected
+        wave).  Otherwise each source's own ``striker_velocity`` / ``amplitude``
+        is used, else 0.44 m/s; a striker needs a velocity and an injection an
+        amplitude (an amplitude given for a striker run is converted).
+    exit : {"free", "sensor", "extend"}
+        Free end beads, a flat sensor wall at every exit, or ``extension_beads``
+        more beads beyond every exit.
+    sensor : Material, optional
+        Sensor wall material (default the exit bead's own material).
+    contact_gap : float
+        Pairs starting within this many diameters of touching become contacts.
+
+    Examples
+    --------
+    >>> from granular_graph.topologies import chain
+    >>> m = build_model(chain(10))
+    >>> m.n_beads, len(m.contact_i), len(m.wall_bead)   # 12 beads + striker
+    (13, 12, 26)
+    """
+    if mode not in MODES:
+        raise GranularGraphError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if source not in SOURCES:
+        raise GranularGraphError(f"source must be one of {', '.join(SOURCES)}, got {source!r}")
+    if exit not in EXITS:
+        raise GranularGraphError(f"exit must be one of {', '.join(EXITS)}, got {exit!r}")
+    if not isinstance(extension_beads, int) or extension_beads < 0:
+        raise GranularGraphError(f"extension_beads must be an integer >= 0, got {extension_beads!r}")
+    for name, value in (("striker_velocity", striker_velocity), ("amplitude", amplitude)):
+        if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ExcitationError(f"{name} must be a finite number > 0, got {value!r}")
+    L = validated_layout(G)
+    B = _Beads()
+    node_bead, chain_beads = {}, {}
+    for n in L.order:
+        ins = [L.vector(p, n) for p in L.pred[n]]
+        outs = [L.vector(n, s) for s in L.succ[n]]
+        kind = L.kind[n]
+        if kind in ("source",) or (kind == "split"):
+            axis = _unit(*(outs[0] if kind == "source" else ins[0]))
+        elif kind in ("merge", "exit"):
+            axis = _unit(*(outs[0] if kind == "merge" else ins[0]))
+        else:  # corner: the bisector of its two chains
+            (ti, to) = _unit(*ins[0]), _unit(*outs[0])
+            axis = _unit(ti[0] + to[0], ti[1] + to[1])
+        node_bead[n] = B.add(L.pos[n], L.node_bead[n], ("node", n), axis)
+    for e in L.n_beads:
+        axis = _unit(*L.vector(*e))
+        idx = [B.add(xy, L.edge_bead[e], ("chain", e, k), axis) for k, xy in enumerate(L.chain_beads(*e))]
+        chain_beads[e] = np.array(idx, dtype=np.int64)
+    n_graph = len(B.pos)
+    backing = []  # (bead index, unit normal into the bead) of corner backings and sensor walls
+    for n in L.order:
+        if L.kind[n] == "corner":
+            ti = _unit(*L.vector(L.pred[n][0], n))
+            to = _unit(*L.vector(n, L.succ[n][0]))
+            out = _unit(ti[0] - to[0], ti[1] - to[1])  # where the bend pushes its bead
+            backing.append((node_bead[n], (-out[0], -out[1]), wall))
+    topo_pairs = []
+    compress = []  # (ghost bead, displacement) applied after the zero-overlap check
+    for e, idx in chain_beads.items():
+        seq = [node_bead[e[0]], *idx.tolist(), node_bead[e[1]]]
+        topo_pairs.extend(zip(seq[:-1], seq[1:]))
+    # Sources: a striker bead, or ghost beads holding an injected wave, upstream of the source bead.
+    for s in (n for n in L.order if L.kind[n] == "source"):
+        (child,) = L.succ[s]
+        t = _unit(*L.vector(s, child))
+        sb = node_bead[s]
+        bead = L.edge_bead[s, child]
+        data = G.nodes[s]
+        r_s = L.node_bead[s].radius
+        if source == "striker":
+            v = striker_velocity
+            if v is None:
+                f = amplitude if amplitude is not None else data.get("amplitude")
+                v = _striker_for(bead, f) if f is not None else data.get("striker_velocity", 0.44)
+            xy = (L.pos[s][0] - t[0] * (r_s + bead.radius), L.pos[s][1] - t[1] * (r_s + bead.radius))
+            k = B.add(xy, bead, ("striker", s), t, vel=(v * t[0], v * t[1]))
+            topo_pairs.append((k, sb))
+        else:
+            f = amplitude
+            if f is None:
+                v = striker_velocity or data.get("striker_velocity", 0.44)
+                f = data["amplitude"] if "amplitude" in data and striker_velocity is None else striker_amplitude(bead, v)
+            overlaps, velocities = _solitary_profile(bead, float(f))
+            # The whole wave sits on ghost beads upstream of the source (ghost 0 touches it and
+            # carries the wave's front), so every graph bead starts at rest with zero overlap.
+            prev, dist, shift = sb, r_s + bead.radius, 0.0
+            for g, vg in enumerate(velocities):
+                if g:
+                    shift += overlaps[g - 1]
+                xy = (L.pos[s][0] - t[0] * dist, L.pos[s][1] - t[1] * dist)
+                k = B.add(xy, bead, ("ghost", s, g), t, vel=(vg * t[0], vg * t[1]))
+                compress.append((k, (t[0] * shift, t[1] * shift)))
+                topo_pairs.append((k, prev))
+                prev, dist = k, dist + bead.diameter
+    # Exits: sensor walls or extension beads.
+    for x in (n for n in L.order if L.kind[n] == "exit"):
+        (parent,) = L.pred[x]
+        t = _unit(*L.vector(parent, x))
+        xb = node_bead[x]
+        if exit == "sensor":
+            backing.append((xb, (-t[0], -t[1]), sensor or L.node_bead[x].material))
+        elif exit == "extend":
+            bead = L.edge_bead[parent, x]
+            prev, dist = xb, L.node_bead[x].radius + bead.radius
+            for k in range(extension_beads):
+                xy = (L.pos[x][0] + t[0] * dist, L.pos[x][1] + t[1] * dist)
+                i = B.add(xy, bead, ("extension", x, k), t)
+                topo_pairs.append((prev, i))
+                prev, dist = i, dist + bead.diameter
+    return _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_beads, contact_gap,
+                     {"mode": mode, "source": source, "exit": exit, "wall": wall.name,
+                      "extension_beads": extension_beads if exit == "extend" else 0})
+
+
+def _striker_for(bead: Bead, amplitude: float) -> float:
+    """Striker velocity that launches ``amplitude`` (inverse of solitary.striker_amplitude)."""
+    # F grows as v^(6/5) exactly in the collision model, so one evaluation inverts it.
+    return (amplitude / striker_amplitude(bead, 1.0)) ** (5.0 / 6.0)
+
+
+def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_beads, contact_gap,
+              settings) -> DemModel:
+    pos = np.array(B.pos, dtype=float)
+    vel = np.array(B.vel, dtype=float)
+    beads = B.bead
+    radius = np.array([b.radius for b in beads])
+    mass = np.array([b.mass for b in beads])
+    n = len(beads)
+    model_labels = tuple(B.label)
+    pairs = {tuple(sorted(p)) for p in topo_pairs}
+    tree = cKDTree(pos)
+    r_max = radius.max()
+    for i, j in tree.query_pairs(2.0 * r_max * (1.0 + contact_gap)):
+        gap = np.linalg.norm(pos[i] - pos[j]) - radius[i] - radius[j]
+        if gap <= contact_gap * 2.0 * min(radius[i], radius[j]):
+            pairs.add((i, j))
+    pairs = sorted(pairs)
+    ci = np.array([p[0] for p in pairs], dtype=np.int64)
+    cj = np.array([p[1] for p in pairs], dtype=np.int64)
+    cr = radius[ci] + radius[cj]
+    dist = np.linalg.norm(pos[cj] - pos[ci], axis=1)
+    bad = np.nonzero(dist < cr * (1.0 - _OVERLAP_RTOL))[0]
+    if len(bad):
+        c = bad[0]
+        tmp = DemModel(mode, pos, vel, mass, radius, ci, cj, cr, cr, ci, pos, cr, cr, cr, model_labels, {}, {})
+        raise GeometryError(
+            f"{tmp.describe(ci[c])} and {tmp.describe(cj[c])} overlap by {cr[c] - dist[c]:.3g} m "
+            "at the start; move the chains apart (beads must start with zero overlap)"
+        )
+    ck = np.array([bead_bead_stiffness(beads[i], beads[j]) for i, j in pairs])
+    for i, (dx, dy) in compress:  # an injected wave's ghosts, pre-compressed onto its profile
+        pos[i, 0] += dx
+        pos[i, 1] += dy
+    wb, wn, wd, wk, wr = [], [], [], [], []
+
+    def add_wall(i, normal, material):
+        wb.append(i)
+        wn.append(normal)
+        wd.append(float(np.dot(normal, pos[i])) - radius[i])
+        wk.append(bead_wall_stiffness(beads[i], material))
+        wr.append(radius[i])
+
+    s2 = 1.0 / math.sqrt(2.0)
+    for i in range(n):
+        ax, ay = B.axis[i]
+        lateral = (-ay, ax)
+        for sign in (1.0, -1.0):
+            if mode == "3d":  # v-channel: planes at 45 degrees to the network plane, below the bead
+                add_wall(i, (sign * lateral[0] * s2, sign * lateral[1] * s2, s2), wall)
+            else:  # lateral walls in the plane
+                add_wall(i, (sign * lateral[0], sign * lateral[1], 0.0), wall)
+    for i, (nx_, ny_), material in backing:
+        add_wall(i, (nx_, ny_, 0.0), material)
+    return DemModel(
+        mode=mode,
+        pos=pos,
+        vel=vel,
+        mass=mass,
+        radius=radius,
+        contact_i=ci,
+        contact_j=cj,
+        contact_k=ck,
+        contact_r=cr,
+        wall_bead=np.array(wb, dtype=np.int64),
+        wall_normal=np.array(wn, dtype=float).reshape(-1, 3),
+        wall_offset=np.array(wd, dtype=float),
+        wall_k=np.array(wk, dtype=float),
+        wall_r=np.array(wr, dtype=float),
+        labels=model_labels,
+        node_bead=node_bead,
+        chain_beads=chain_beads,
+        settings=settings,
+    )

@@ -1,0 +1,302 @@
+r"""Numba kernels on flat arrays: Hertz forces, the seed's particle force, integrators.
+
+Contract
+--------
+Pure functions of numpy arrays (no networkx, no sympy, no Python objects),
+float64, serial, no fastmath.  Arrays are those of
+:class:`~granular_graph.dem.geometry.DemModel`:
+
+* contacts ``(ci, cj, ck, cr)``: bead pair, stiffness K, R_i + R_j; the force
+  ``K delta^(3/2)`` with ``delta = R_i + R_j - |x_j - x_i|`` acts only in
+  compression (no tension);
+* walls ``(wb, wn, wd, wk, wr)``: bead, unit normal into the bead, offset,
+  stiffness, bead radius; ``delta = R - (n . x - d)``.
+
+The seed's particle force of bead i is
+:math:`F_i = \sqrt{\sum_a (\tfrac12\sum_j |F_{ij}\cdot\hat a|)^2}` over the axes
+a = x, y, z and every contact j of the bead, walls included.
+
+:func:`run` advances ``n_steps`` steps with velocity Verlet (``method=0``) or
+classical RK4 (``method=1``) and updates, per bead, the leading-pulse tracker:
+a bead's leading pulse starts when F_i first exceeds its threshold, its peak is
+the largest F_i until F_i falls below half that peak, refined by a parabola
+through the three samples around the peak.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["forces", "energy", "particle_force", "run", "VERLET", "RK4"]
+
+VERLET = 0
+RK4 = 1
+
+# Leading-pulse tracker states.
+_WAITING, _RISING, _DONE = 0, 1, 2
+
+
+@njit(cache=True)
+def _contacts3(pos, ci, cj, ck, cr, force, absf):
+    for c in range(ci.shape[0]):
+        i = ci[c]
+        j = cj[c]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        d2 = dx * dx + dy * dy + dz * dz
+        r = cr[c]
+        if d2 < r * r:
+            d = np.sqrt(d2)
+            delta = r - d
+            s = ck[c] * delta * np.sqrt(delta) / d
+            fx = s * dx
+            fy = s * dy
+            fz = s * dz
+            force[i, 0] -= fx
+            force[i, 1] -= fy
+            force[i, 2] -= fz
+            force[j, 0] += fx
+            force[j, 1] += fy
+            force[j, 2] += fz
+            ax = abs(fx)
+            ay = abs(fy)
+            az = abs(fz)
+            absf[i, 0] += ax
+            absf[i, 1] += ay
+            absf[i, 2] += az
+            absf[j, 0] += ax
+            absf[j, 1] += ay
+            absf[j, 2] += az
+
+
+@njit(cache=True)
+def _contacts2(pos, ci, cj, ck, cr, force, absf):
+    # The same Hertz law for beads confined to the plane (pos has two columns).
+    for c in range(ci.shape[0]):
+        i = ci[c]
+        j = cj[c]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        d2 = dx * dx + dy * dy
+        r = cr[c]
+        if d2 < r * r:
+            d = np.sqrt(d2)
+            delta = r - d
+            s = ck[c] * delta * np.sqrt(delta) / d
+            fx = s * dx
+            fy = s * dy
+            force[i, 0] -= fx
+            force[i, 1] -= fy
+            force[j, 0] += fx
+            force[j, 1] += fy
+            ax = abs(fx)
+            ay = abs(fy)
+            absf[i, 0] += ax
+            absf[i, 1] += ay
+            absf[j, 0] += ax
+            absf[j, 1] += ay
+
+
+@njit(cache=True)
+def _walls3(pos, wb, wn, wd, wk, wr, force, absf):
+    for w in range(wb.shape[0]):
+        b = wb[w]
+        nx = wn[w, 0]
+        ny = wn[w, 1]
+        nz = wn[w, 2]
+        delta = wr[w] - (pos[b, 0] * nx + pos[b, 1] * ny + pos[b, 2] * nz - wd[w])
+        if delta > 0.0:
+            f = wk[w] * delta * np.sqrt(delta)
+            force[b, 0] += f * nx
+            force[b, 1] += f * ny
+            force[b, 2] += f * nz
+            absf[b, 0] += abs(f * nx)
+            absf[b, 1] += abs(f * ny)
+            absf[b, 2] += abs(f * nz)
+
+
+@njit(cache=True)
+def _walls2(pos, wb, wn, wd, wk, wr, force, absf):
+    for w in range(wb.shape[0]):
+        b = wb[w]
+        nx = wn[w, 0]
+        ny = wn[w, 1]
+        delta = wr[w] - (pos[b, 0] * nx + pos[b, 1] * ny - wd[w])
+        if delta > 0.0:
+            f = wk[w] * delta * np.sqrt(delta)
+            force[b, 0] += f * nx
+            force[b, 1] += f * ny
+            absf[b, 0] += abs(f * nx)
+            absf[b, 1] += abs(f * ny)
+
+
+@njit(cache=True)
+def forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf):
+    """Net force on every bead (``force``) and the sums of |force components| (``absf``).
+
+    ``pos`` has 3 columns (3d mode) or 2 (2d mode); ``wn`` has as many.
+    """
+    force[:, :] = 0.0
+    absf[:, :] = 0.0
+    _add_forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+
+
+@njit(cache=True)
+def _add_forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf):
+    if pos.shape[1] == 3:
+        _contacts3(pos, ci, cj, ck, cr, force, absf)
+        _walls3(pos, wb, wn, wd, wk, wr, force, absf)
+    else:
+        _contacts2(pos, ci, cj, ck, cr, force, absf)
+        _walls2(pos, wb, wn, wd, wk, wr, force, absf)
+
+
+@njit(cache=True)
+def particle_force(absf, out):
+    """The seed's F_i of every bead from the |component| sums."""
+    for i in range(absf.shape[0]):
+        q = 0.0
+        for a in range(absf.shape[1]):
+            q += absf[i, a] ** 2
+        out[i] = 0.5 * np.sqrt(q)
+
+
+@njit(cache=True)
+def energy(pos, vel, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr):
+    """Kinetic energy plus the Hertz potentials (2/5) K delta^(5/2) of contacts and walls."""
+    dim = pos.shape[1]
+    e = 0.0
+    for i in range(pos.shape[0]):
+        v2 = 0.0
+        for a in range(dim):
+            v2 += vel[i, a] ** 2
+        e += 0.5 * mass[i] * v2
+    for c in range(ci.shape[0]):
+        i = ci[c]
+        j = cj[c]
+        d2 = 0.0
+        for a in range(dim):
+            d2 += (pos[j, a] - pos[i, a]) ** 2
+        delta = cr[c] - np.sqrt(d2)
+        if delta > 0.0:
+            e += 0.4 * ck[c] * delta * delta * np.sqrt(delta)
+    for w in range(wb.shape[0]):
+        b = wb[w]
+        s = -wd[w]
+        for a in range(dim):
+            s += pos[b, a] * wn[w, a]
+        delta = wr[w] - s
+        if delta > 0.0:
+            e += 0.4 * wk[w] * delta * delta * np.sqrt(delta)
+    return e
+
+
+@njit(cache=True)
+def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr,
+        force, absf, f2, thr2, state, peak2, tpeak, left2, right2, prev2,
+        probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, step0):
+    """Advance ``n_steps`` steps from time ``t0``; returns the new time.
+
+    ``force``/``absf`` must hold the forces at ``pos`` on entry (they do on
+    exit); ``f2`` receives the squared particle forces.  Probe particle forces
+    are written every ``probe_stride`` steps and the total energy every
+    ``energy_stride`` steps (global step counter ``step0`` + k), into
+    preallocated outputs at the rows given by ``probe_count[0]`` /
+    ``energy_count[0]``, which are advanced.
+    """
+    n = pos.shape[0]
+    dim = pos.shape[1]
+    t = t0
+    h = 0.5 * dt
+    nd = n * dim
+    pf = pos.reshape(nd)
+    vf = vel.reshape(nd)
+    ff = force.reshape(nd)
+    af = absf.reshape(nd)
+    hm = np.empty(nd)  # half-kick factor per component
+    for i in range(n):
+        for a in range(dim):
+            hm[i * dim + a] = h * inv_mass[i]
+    x0 = np.empty_like(pos) if method == 1 else pos
+    v0 = np.empty_like(vel) if method == 1 else vel
+    kx = np.empty_like(pos) if method == 1 else pos
+    kv = np.empty_like(vel) if method == 1 else vel
+    for step in range(n_steps):
+        t = t0 + (step + 1) * dt
+        if method == 0:
+            # Velocity Verlet, fused: kick + drift + clear the accumulators in one flat,
+            # vectorisable pass over the n * dim components ...
+            for k in range(nd):
+                vf[k] += hm[k] * ff[k]
+                pf[k] += dt * vf[k]
+                ff[k] = 0.0
+                af[k] = 0.0
+            _add_forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+            # ... then the second kick.
+            for k in range(nd):
+                vf[k] += hm[k] * ff[k]
+        else:
+            # Classical RK4 on (x, v): four force evaluations, weights 1, 2, 2, 1.
+            for i in range(n):
+                for a in range(dim):
+                    x0[i, a] = pos[i, a]
+                    v0[i, a] = vel[i, a]
+                    kx[i, a] = vel[i, a]
+                    kv[i, a] = force[i, a] * inv_mass[i]
+            for stage in range(3):
+                c = h if stage < 2 else dt
+                for i in range(n):
+                    for a in range(dim):
+                        pos[i, a] = x0[i, a] + c * vel[i, a]
+                        vel[i, a] = v0[i, a] + c * force[i, a] * inv_mass[i]
+                forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+                wgt = 2.0 if stage < 2 else 1.0
+                for i in range(n):
+                    for a in range(dim):
+                        kx[i, a] += wgt * vel[i, a]
+                        kv[i, a] += wgt * force[i, a] * inv_mass[i]
+            for i in range(n):
+                for a in range(dim):
+                    pos[i, a] = x0[i, a] + dt / 6.0 * kx[i, a]
+                    vel[i, a] = v0[i, a] + dt / 6.0 * kv[i, a]
+            forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+        # Leading-pulse trackers, written out here: a helper taking the arrays would pay
+        # reference counting on every bead and step.
+        for i in range(n):
+            x = 0.0
+            for a in range(dim):
+                x += absf[i, a] * absf[i, a]
+            x *= 0.25
+            f2[i] = x
+            s = state[i]
+            if s == _WAITING:
+                if x > thr2[i]:
+                    state[i] = _RISING
+                    peak2[i] = x
+                    tpeak[i] = t
+                    left2[i] = prev2[i]
+                    right2[i] = -1.0
+            elif s == _RISING:
+                if x > peak2[i]:
+                    left2[i] = prev2[i]
+                    peak2[i] = x
+                    tpeak[i] = t
+                    right2[i] = -1.0
+                else:
+                    if right2[i] < 0.0:
+                        right2[i] = x
+                    if x < 0.25 * peak2[i]:  # below half the peak force: the pulse has passed
+                        state[i] = _DONE
+            prev2[i] = x
+        g = step0 + step + 1
+        if probe_stride > 0 and g % probe_stride == 0 and probe_count[0] < probe_out.shape[0]:
+            k = probe_count[0]
+            for p in range(probes.shape[0]):
+                probe_out[k, p] = np.sqrt(f2[probes[p]])
+            probe_count[0] = k + 1
+        if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
+            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr)
+            energy_count[0] += 1
+    return t
