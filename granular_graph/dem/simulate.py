@@ -53,10 +53,11 @@ def contact_time(reduced_mass, stiffness, velocity):
     Examples
     --------
     >>> round(contact_time(1.75e-3, 7.05e9, 0.44) * 1e6, 2)   # two 9.5 mm steel beads at 0.44 m/s
-    33.66
+    34.42
     """
     delta_m = (1.25 * np.asarray(reduced_mass) * np.asarray(velocity) ** 2 / np.asarray(stiffness)) ** 0.4
-    return 2.9432 * delta_m / np.asarray(velocity)
+    t = 2.9432 * delta_m / np.asarray(velocity)
+    return float(t) if np.ndim(t) == 0 else t
 
 
 @dataclass(frozen=True)
