@@ -118,10 +118,66 @@ class DemResult:
         idx = self.model.chain_beads[u, v]
         return self.peak_force[idx], self.peak_time[idx]
 
+    def exits_table(self) -> list[dict]:
+        """Per exit: node, pos, r, the seed's amplitude over its exit segment (N) and the
+        peak time at the exit bead (s, DEM clock)."""
+        from .analysis import exit_amplitude
+
+        rows = []
+        for n, data in self.graph.nodes(data=True):
+            if data["kind"] == "exit":
+                rows.append({"node": str(n), "pos": [float(c) for c in data["pos"]], "r": data.get("r"),
+                             "amplitude": _finite(exit_amplitude(self, n)),
+                             "time": _finite(self.node_peak(n)[1])})
+        return rows
+
+    def chains_table(self) -> list[dict]:
+        """Per chain: the seed's amplitude and the leading pulse's peak times at its first
+        and last bead (junction beads for a chain of no beads)."""
+        from .analysis import chain_amplitude
+
+        rows = []
+        for (u, v), idx in self.model.chain_beads.items():
+            if len(idx):
+                first, last = self.peak_time[idx[0]], self.peak_time[idx[-1]]
+            else:
+                first, last = self.node_peak(u)[1], self.node_peak(v)[1]
+            rows.append({"u": str(u), "v": str(v), "amplitude": _finite(chain_amplitude(self, u, v)),
+                         "t_first": _finite(first), "t_last": _finite(last)})
+        return rows
+
+    def to_dict(self) -> dict:
+        """The JSON document of ``granular-graph dem --json``."""
+        return {
+            "exits": self.exits_table(),
+            "chains": self.chains_table(),
+            "energy": {"initial": float(self.energy[0]), "max_relative_drift": self.max_relative_energy_drift},
+            "steps": self.steps,
+            "dt": self.dt,
+            "beads": self.model.n_beads,
+            "wall_time_s": self.wall_time_s,
+            "bead_steps_per_s": self.bead_steps_per_s,
+            "mode": self.model.mode,
+            "integrator": self.integrator,
+            "t_end": self.t_end,
+        }
+
+    def write(self, path) -> None:
+        """Write the result to a netCDF (classic) file: per-bead peaks and labels, probe
+        histories, energy, and the run's figures as global attributes."""
+        from .io import write_netcdf
+
+        write_netcdf(self, path)
+
     def source_time(self) -> float:
         """Peak time of the leading pulse at the (earliest) source bead: the analytic t = 0."""
         return float(min(self.peak_time[self.model.node_bead[s]] for s, k in self.graph.nodes(data="kind")
                          if k == "source"))
+
+
+def _finite(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 @functools.lru_cache(maxsize=16)
@@ -278,7 +334,8 @@ def simulate(
         raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
     model = build_model(G, mode=mode, wall=wall, source=source, striker_velocity=striker_velocity,
                         amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads)
-    analytic = propagate(G, amplitude=_incident(G, model, amplitude, striker_velocity))
+    incident = _incident(G, model, amplitude, striker_velocity)
+    analytic = propagate(G, amplitude=incident)
     n = model.n_beads
     # Expected leading amplitude of every bead, for the detection thresholds and the time step.
     expected = np.full(n, np.nan)
@@ -364,7 +421,7 @@ def simulate(
         steps=steps,
         wall_time_s=wall_time,
         integrator=integrator,
-        settings={**model.settings, "safety": safety, "threshold": threshold, "contact_time": tc,
+        settings={**model.settings, "incident_amplitude": incident, "safety": safety, "threshold": threshold, "contact_time": tc,
                   "probe_stride": probe_stride, "energy_stride": energy_stride},
     )
 

@@ -1,0 +1,119 @@
+"""Analytic pass against the DEM, exit by exit and chain by chain.
+
+Contract
+--------
+:func:`cross_validate` runs both on the same scene with the same excitation
+and returns a frozen :class:`CrossValidation` of rows with the analytic value,
+the DEM value and the relative error.  Amplitudes: the analytic leading pulse
+versus the DEM's seed measure (:mod:`granular_graph.dem.analysis`).  Times: the
+analytic clock starts when the pulse leaves the source bead, so DEM times are
+taken relative to the leading peak at the source bead.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import networkx as nx
+
+from .dem.analysis import chain_amplitude, exit_amplitude
+from .dem.simulate import DemResult, simulate
+from .propagation import Propagation, propagate
+
+__all__ = ["CrossValidation", "cross_validate", "format_comparison"]
+
+
+def _rel(a, b):
+    return (b - a) / a if a and math.isfinite(a) and math.isfinite(b) else math.nan
+
+
+@dataclass(frozen=True)
+class CrossValidation:
+    """Rows of analytic vs DEM values.
+
+    ``exits``: dicts with node, r, amplitude_analytic, amplitude_dem,
+    amplitude_rel_error, time_analytic, time_dem, time_rel_error.
+    ``chains``: dicts with u, v and the same amplitude and time fields (time at
+    the chain's downstream junction bead).
+    """
+
+    exits: tuple
+    chains: tuple
+    analytic: Propagation
+    dem: DemResult
+
+    @property
+    def worst_exit_amplitude_error(self) -> float:
+        return max((abs(r["amplitude_rel_error"]) for r in self.exits
+                    if math.isfinite(r["amplitude_rel_error"])), default=math.nan)
+
+    @property
+    def worst_exit_time_error(self) -> float:
+        return max((abs(r["time_rel_error"]) for r in self.exits if math.isfinite(r["time_rel_error"])),
+                   default=math.nan)
+
+    def to_dict(self) -> dict:
+        clean = lambda rows: [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)  # noqa: E731
+                               for k, v in r.items()} for r in rows]
+        return {"exits": clean(self.exits), "chains": clean(self.chains),
+                "dem": {"steps": self.dem.steps, "dt": self.dem.dt, "mode": self.dem.model.mode,
+                        "integrator": self.dem.integrator, "wall_time_s": self.dem.wall_time_s}}
+
+
+def cross_validate(G: nx.DiGraph, *, dem: DemResult | None = None, leading_only: bool = True,
+                   **simulate_options) -> CrossValidation:
+    """Run the analytic pass and the DEM on ``G`` and compare them.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph
+    dem : DemResult, optional
+        A finished DEM run of ``G`` to reuse; otherwise one is run with
+        ``simulate_options`` (see :func:`~granular_graph.dem.simulate.simulate`).
+    leading_only : bool
+        Passed to :func:`~granular_graph.propagation.propagate`.
+
+    Examples
+    --------
+    >>> from granular_graph.topologies import y_split
+    >>> cv = cross_validate(y_split(35.0, 20, 20), source="inject", amplitude=40.0, mode="2d")
+    >>> bool(cv.worst_exit_amplitude_error < 0.03)
+    True
+    """
+    if dem is None:
+        dem = simulate(G, **simulate_options)
+    amp = dem.settings.get("incident_amplitude")
+    analytic = propagate(G, amplitude=amp, leading_only=leading_only)
+    t0 = dem.source_time()
+    exits = []
+    for row in analytic.exits:
+        a_dem = exit_amplitude(dem, row.node)
+        t_dem = dem.node_peak(row.node)[1] - t0
+        exits.append({"node": str(row.node), "r": row.r, "amplitude_analytic": row.amplitude,
+                      "amplitude_dem": a_dem, "amplitude_rel_error": _rel(row.amplitude, a_dem),
+                      "time_analytic": row.time, "time_dem": t_dem, "time_rel_error": _rel(row.time, t_dem)})
+    chains = []
+    for (u, v), pulses in analytic.chains.items():
+        lead = pulses[0]
+        a_dem = chain_amplitude(dem, u, v)
+        t_dem = dem.node_peak(v)[1] - t0
+        chains.append({"u": str(u), "v": str(v), "amplitude_analytic": lead.amplitude, "amplitude_dem": a_dem,
+                       "amplitude_rel_error": _rel(lead.amplitude, a_dem), "time_analytic": lead.t_end,
+                       "time_dem": t_dem, "time_rel_error": _rel(lead.t_end, t_dem)})
+    return CrossValidation(tuple(exits), tuple(chains), analytic, dem)
+
+
+def format_comparison(cv: CrossValidation) -> str:
+    """The exits table of a cross-validation as aligned text."""
+    rows = [("node", "r", "F_analytic_N", "F_dem_N", "err_F", "t_analytic_us", "t_dem_us", "err_t")]
+    for r in cv.exits:
+        rows.append((r["node"], "-" if r["r"] is None else f"{r['r']:.4g}", f"{r['amplitude_analytic']:.5g}",
+                     f"{r['amplitude_dem']:.5g}", f"{100 * r['amplitude_rel_error']:+.2f}%",
+                     f"{r['time_analytic'] * 1e6:.2f}", f"{r['time_dem'] * 1e6:.2f}",
+                     f"{100 * r['time_rel_error']:+.2f}%"))
+    widths = [max(len(x[i]) for x in rows) for i in range(len(rows[0]))]
+    d = cv.dem
+    head = (f"DEM: {d.model.mode}, {d.integrator}, dt = {d.dt:.3g} s, {d.steps} steps, {d.model.n_beads} beads, "
+            f"{d.wall_time_s:.2f} s; energy drift {d.max_relative_energy_drift:.2e}")
+    return "\n".join([head] + ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in rows])
