@@ -64,21 +64,27 @@ class DemModel:
     ----------
     mode : str
         ``"3d"`` or ``"2d"``.
-    pos, vel : ndarray, shape (n, 3)
-        Initial bead centres and velocities (z = 0 in the network plane).
+    pos : ndarray, shape (n, 3)
+        Reference bead centres (z = 0 in the network plane): every pair in
+        contact just touches.
+    disp, vel : ndarray, shape (n, 3)
+        Initial displacements from ``pos`` (non-zero only for the pre-compressed
+        beads of an injected wave) and velocities.
     mass, radius : ndarray, shape (n,)
     contact_i, contact_j : ndarray of int64, shape (m,)
     contact_k : ndarray, shape (m,)
         Hertz stiffness K_ij (F = K delta^(3/2)).
     contact_r : ndarray, shape (m,)
         R_i + R_j, the centre distance below which the pair overlaps.
+    contact_sep : ndarray, shape (m, 3)
+        Reference separation pos[j] - pos[i].
     wall_bead : ndarray of int64, shape (w,)
     wall_normal : ndarray, shape (w, 3)
         Unit normal pointing from the wall into its bead.
-    wall_offset : ndarray, shape (w,)
-        d in the overlap delta = R - (normal . x - d).
-    wall_k, wall_r : ndarray, shape (w,)
-        Stiffness and bead radius of every wall contact.
+    wall_k : ndarray, shape (w,)
+        Stiffness of every wall contact.
+    wall_overlap : ndarray, shape (w,)
+        Reference overlap (0: walls touch their beads); delta = overlap - normal . u.
     labels : tuple
         Per bead: ``("node", id)``, ``("chain", (u, v), k)``, ``("striker", source)``,
         ``("ghost", source, k)`` or ``("extension", exit, k)``.
@@ -90,6 +96,7 @@ class DemModel:
 
     mode: str
     pos: np.ndarray
+    disp: np.ndarray
     vel: np.ndarray
     mass: np.ndarray
     radius: np.ndarray
@@ -97,11 +104,11 @@ class DemModel:
     contact_j: np.ndarray
     contact_k: np.ndarray
     contact_r: np.ndarray
+    contact_sep: np.ndarray
     wall_bead: np.ndarray
     wall_normal: np.ndarray
-    wall_offset: np.ndarray
     wall_k: np.ndarray
-    wall_r: np.ndarray
+    wall_overlap: np.ndarray
     labels: tuple
     node_bead: dict
     chain_beads: dict
@@ -113,13 +120,24 @@ class DemModel:
 
     def describe(self, i: int) -> str:
         """A bead's label in words, for messages."""
-        lab = self.labels[i]
-        if lab[0] == "node":
-            return f"junction bead {lab[1]!r}"
-        if lab[0] == "chain":
-            (u, v), k = lab[1], lab[2]
-            return f"bead {k + 1} of chain {u!r} -> {v!r}"
-        return f"{lab[0]} bead {lab[2] + 1 if len(lab) > 2 else ''} of {lab[1]!r}".replace("  ", " ")
+        return _describe(self.labels[i])
+
+    def kernel_arrays(self):
+        """(u, vel, contacts, walls) for the kernels, with 3 columns in 3d mode and 2 in 2d mode."""
+        dim = 3 if self.mode == "3d" else 2  # 2d: beads never leave the plane
+        cols = lambda a: np.ascontiguousarray(a[:, :dim])  # noqa: E731
+        contacts = (self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(self.contact_sep))
+        walls = (self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap)
+        return cols(self.disp), cols(self.vel), contacts, walls
+
+
+def _describe(lab) -> str:
+    if lab[0] == "node":
+        return f"junction bead {lab[1]!r}"
+    if lab[0] == "chain":
+        (u, v), k = lab[1], lab[2]
+        return f"bead {k + 1} of chain {u!r} -> {v!r}"
+    return f"{lab[0]} bead {lab[2] + 1 if len(lab) > 2 else ''} of {lab[1]!r}".replace("  ", " ")
 
 
 def _unit(x, y):
@@ -323,27 +341,29 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
     ci = np.array([p[0] for p in pairs], dtype=np.int64)
     cj = np.array([p[1] for p in pairs], dtype=np.int64)
     cr = radius[ci] + radius[cj]
-    dist = np.linalg.norm(pos[cj] - pos[ci], axis=1)
+    sep = pos[cj] - pos[ci]
+    dist = np.linalg.norm(sep, axis=1)
     bad = np.nonzero(dist < cr * (1.0 - _OVERLAP_RTOL))[0]
     if len(bad):
         c = bad[0]
-        tmp = DemModel(mode, pos, vel, mass, radius, ci, cj, cr, cr, ci, pos, cr, cr, cr, model_labels, {}, {})
+        what = lambda i: _describe(model_labels[i])  # noqa: E731
         raise GeometryError(
-            f"{tmp.describe(ci[c])} and {tmp.describe(cj[c])} overlap by {cr[c] - dist[c]:.3g} m "
+            f"{what(ci[c])} and {what(cj[c])} overlap by {cr[c] - dist[c]:.3g} m "
             "at the start; move the chains apart (beads must start with zero overlap)"
         )
+    # Pairs that touch up to round-off touch exactly: no spurious 1e-18 m overlaps at t = 0.
+    cr = np.where(np.abs(dist - cr) <= _OVERLAP_RTOL * cr, np.minimum(dist, cr), cr)
     ck = np.array([bead_bead_stiffness(beads[i], beads[j]) for i, j in pairs])
+    disp = np.zeros_like(pos)
     for i, (dx, dy) in compress:  # an injected wave's ghosts, pre-compressed onto its profile
-        pos[i, 0] += dx
-        pos[i, 1] += dy
-    wb, wn, wd, wk, wr = [], [], [], [], []
+        disp[i, 0] += dx
+        disp[i, 1] += dy
+    wb, wn, wk = [], [], []
 
-    def add_wall(i, normal, material):
+    def add_wall(i, normal, material):  # a wall touching bead i (zero reference overlap)
         wb.append(i)
         wn.append(normal)
-        wd.append(float(np.dot(normal, pos[i])) - radius[i])
         wk.append(bead_wall_stiffness(beads[i], material))
-        wr.append(radius[i])
 
     s2 = 1.0 / math.sqrt(2.0)
     for i in range(n):
@@ -359,6 +379,7 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
     return DemModel(
         mode=mode,
         pos=pos,
+        disp=disp,
         vel=vel,
         mass=mass,
         radius=radius,
@@ -366,11 +387,11 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         contact_j=cj,
         contact_k=ck,
         contact_r=cr,
+        contact_sep=sep,
         wall_bead=np.array(wb, dtype=np.int64),
         wall_normal=np.array(wn, dtype=float).reshape(-1, 3),
-        wall_offset=np.array(wd, dtype=float),
         wall_k=np.array(wk, dtype=float),
-        wall_r=np.array(wr, dtype=float),
+        wall_overlap=np.zeros(len(wb)),
         labels=model_labels,
         node_bead=node_bead,
         chain_beads=chain_beads,

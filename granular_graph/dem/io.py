@@ -4,8 +4,8 @@ Layout: dimensions ``bead``, ``probe``, ``sample``, ``energy_sample``; variables
 ``peak_force`` (N) and ``peak_time`` (s) per bead (NaN where no pulse was
 detected), ``bead_x``/``bead_y`` (m), ``bead_label`` (text), ``probe_bead``,
 ``probe_time`` (s), ``probe_force`` (N, sample x probe), ``energy_time`` (s),
-``energy`` (J); global attributes ``dt``, ``steps``, ``t_end``, ``mode``,
-``integrator``, ``wall_time_s``, ``bead_steps_per_s``.
+``energy`` (J); global attributes ``dt``, ``steps``, ``t_end``,
+``integrator``, ``wall_time_s``, ``bead_steps_per_s``, ``dem_mode`` (3d or 2d).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def write_netcdf(result, path) -> None:
         f.dt = result.dt
         f.steps = result.steps
         f.t_end = result.t_end
-        f.mode = result.model.mode
+        f.dem_mode = result.model.mode  # not "mode": that is netcdf_file's own read/write flag
         f.integrator = result.integrator
         f.wall_time_s = result.wall_time_s
         f.bead_steps_per_s = result.bead_steps_per_s

@@ -3,14 +3,18 @@ r"""Numba kernels on flat arrays: Hertz forces, the seed's particle force, integ
 Contract
 --------
 Pure functions of numpy arrays (no networkx, no sympy, no Python objects),
-float64, serial, no fastmath.  Arrays are those of
+float64, serial, no fastmath.  The state is the beads' **displacements** u from
+their reference positions (the seed's u_i) and velocities: overlaps of micro-
+metres are then computed from numbers of their own size, not as differences of
+positions of metres, which keeps them exact to ~1e-16 relative whatever the
+network's extent.  Arrays are those of
 :class:`~granular_graph.dem.geometry.DemModel`:
 
-* contacts ``(ci, cj, ck, cr)``: bead pair, stiffness K, R_i + R_j; the force
-  ``K delta^(3/2)`` with ``delta = R_i + R_j - |x_j - x_i|`` acts only in
-  compression (no tension);
-* walls ``(wb, wn, wd, wk, wr)``: bead, unit normal into the bead, offset,
-  stiffness, bead radius; ``delta = R - (n . x - d)``.
+* contacts ``(ci, cj, ck, cr, cs)``: bead pair, stiffness K, R_i + R_j, and the
+  reference separation x0_j - x0_i; the force ``K delta^(3/2)`` with
+  ``delta = R_i + R_j - |cs + u_j - u_i|`` acts only in compression (no tension);
+* walls ``(wb, wn, wk, w0)``: bead, unit normal into the bead, stiffness and
+  reference overlap; ``delta = w0 - n . u``.
 
 The seed's particle force of bead i is
 :math:`F_i = \sqrt{\sum_a (\tfrac12\sum_j |F_{ij}\cdot\hat a|)^2}` over the axes
@@ -38,13 +42,13 @@ _WAITING, _RISING, _DONE = 0, 1, 2
 
 
 @njit(cache=True)
-def _contacts3(pos, ci, cj, ck, cr, force, absf):
+def _contacts3(u, ci, cj, ck, cr, cs, force, absf):
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
-        dx = pos[j, 0] - pos[i, 0]
-        dy = pos[j, 1] - pos[i, 1]
-        dz = pos[j, 2] - pos[i, 2]
+        dx = cs[c, 0] + (u[j, 0] - u[i, 0])
+        dy = cs[c, 1] + (u[j, 1] - u[i, 1])
+        dz = cs[c, 2] + (u[j, 2] - u[i, 2])
         d2 = dx * dx + dy * dy + dz * dz
         r = cr[c]
         if d2 < r * r:
@@ -72,13 +76,13 @@ def _contacts3(pos, ci, cj, ck, cr, force, absf):
 
 
 @njit(cache=True)
-def _contacts2(pos, ci, cj, ck, cr, force, absf):
-    # The same Hertz law for beads confined to the plane (pos has two columns).
+def _contacts2(u, ci, cj, ck, cr, cs, force, absf):
+    # The same Hertz law for beads confined to the plane (u has two columns).
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
-        dx = pos[j, 0] - pos[i, 0]
-        dy = pos[j, 1] - pos[i, 1]
+        dx = cs[c, 0] + (u[j, 0] - u[i, 0])
+        dy = cs[c, 1] + (u[j, 1] - u[i, 1])
         d2 = dx * dx + dy * dy
         r = cr[c]
         if d2 < r * r:
@@ -100,13 +104,13 @@ def _contacts2(pos, ci, cj, ck, cr, force, absf):
 
 
 @njit(cache=True)
-def _walls3(pos, wb, wn, wd, wk, wr, force, absf):
+def _walls3(u, wb, wn, wk, w0, force, absf):
     for w in range(wb.shape[0]):
         b = wb[w]
         nx = wn[w, 0]
         ny = wn[w, 1]
         nz = wn[w, 2]
-        delta = wr[w] - (pos[b, 0] * nx + pos[b, 1] * ny + pos[b, 2] * nz - wd[w])
+        delta = w0[w] - (u[b, 0] * nx + u[b, 1] * ny + u[b, 2] * nz)
         if delta > 0.0:
             f = wk[w] * delta * np.sqrt(delta)
             force[b, 0] += f * nx
@@ -118,12 +122,12 @@ def _walls3(pos, wb, wn, wd, wk, wr, force, absf):
 
 
 @njit(cache=True)
-def _walls2(pos, wb, wn, wd, wk, wr, force, absf):
+def _walls2(u, wb, wn, wk, w0, force, absf):
     for w in range(wb.shape[0]):
         b = wb[w]
         nx = wn[w, 0]
         ny = wn[w, 1]
-        delta = wr[w] - (pos[b, 0] * nx + pos[b, 1] * ny - wd[w])
+        delta = w0[w] - (u[b, 0] * nx + u[b, 1] * ny)
         if delta > 0.0:
             f = wk[w] * delta * np.sqrt(delta)
             force[b, 0] += f * nx
@@ -133,24 +137,24 @@ def _walls2(pos, wb, wn, wd, wk, wr, force, absf):
 
 
 @njit(cache=True)
-def forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf):
+def forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf):
     """Net force on every bead (``force``) and the sums of |force components| (``absf``).
 
-    ``pos`` has 3 columns (3d mode) or 2 (2d mode); ``wn`` has as many.
+    ``u`` (displacements) has 3 columns (3d mode) or 2 (2d mode); so do ``cs`` and ``wn``.
     """
     force[:, :] = 0.0
     absf[:, :] = 0.0
-    _add_forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+    _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
 
 
 @njit(cache=True)
-def _add_forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf):
-    if pos.shape[1] == 3:
-        _contacts3(pos, ci, cj, ck, cr, force, absf)
-        _walls3(pos, wb, wn, wd, wk, wr, force, absf)
+def _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf):
+    if u.shape[1] == 3:
+        _contacts3(u, ci, cj, ck, cr, cs, force, absf)
+        _walls3(u, wb, wn, wk, w0, force, absf)
     else:
-        _contacts2(pos, ci, cj, ck, cr, force, absf)
-        _walls2(pos, wb, wn, wd, wk, wr, force, absf)
+        _contacts2(u, ci, cj, ck, cr, cs, force, absf)
+        _walls2(u, wb, wn, wk, w0, force, absf)
 
 
 @njit(cache=True)
@@ -164,11 +168,11 @@ def particle_force(absf, out):
 
 
 @njit(cache=True)
-def energy(pos, vel, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr):
+def energy(u, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0):
     """Kinetic energy plus the Hertz potentials (2/5) K delta^(5/2) of contacts and walls."""
-    dim = pos.shape[1]
+    dim = u.shape[1]
     e = 0.0
-    for i in range(pos.shape[0]):
+    for i in range(u.shape[0]):
         v2 = 0.0
         for a in range(dim):
             v2 += vel[i, a] ** 2
@@ -178,23 +182,22 @@ def energy(pos, vel, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr):
         j = cj[c]
         d2 = 0.0
         for a in range(dim):
-            d2 += (pos[j, a] - pos[i, a]) ** 2
+            d2 += (cs[c, a] + (u[j, a] - u[i, a])) ** 2
         delta = cr[c] - np.sqrt(d2)
         if delta > 0.0:
             e += 0.4 * ck[c] * delta * delta * np.sqrt(delta)
     for w in range(wb.shape[0]):
         b = wb[w]
-        s = -wd[w]
+        delta = w0[w]
         for a in range(dim):
-            s += pos[b, a] * wn[w, a]
-        delta = wr[w] - s
+            delta -= u[b, a] * wn[w, a]
         if delta > 0.0:
             e += 0.4 * wk[w] * delta * delta * np.sqrt(delta)
     return e
 
 
 @njit(cache=True)
-def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr,
+def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0,
         force, absf, f2, thr2, state, peak2, tpeak, left2, right2, prev2,
         probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, step0):
     """Advance ``n_steps`` steps from time ``t0``; returns the new time.
@@ -233,7 +236,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, wb, w
                 pf[k] += dt * vf[k]
                 ff[k] = 0.0
                 af[k] = 0.0
-            _add_forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+            _add_forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
             # ... then the second kick.
             for k in range(nd):
                 vf[k] += hm[k] * ff[k]
@@ -251,7 +254,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, wb, w
                     for a in range(dim):
                         pos[i, a] = x0[i, a] + c * vel[i, a]
                         vel[i, a] = v0[i, a] + c * force[i, a] * inv_mass[i]
-                forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+                forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
                 wgt = 2.0 if stage < 2 else 1.0
                 for i in range(n):
                     for a in range(dim):
@@ -261,7 +264,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, wb, w
                 for a in range(dim):
                     pos[i, a] = x0[i, a] + dt / 6.0 * kx[i, a]
                     vel[i, a] = v0[i, a] + dt / 6.0 * kv[i, a]
-            forces(pos, ci, cj, ck, cr, wb, wn, wd, wk, wr, force, absf)
+            forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
         # Leading-pulse trackers, written out here: a helper taking the arrays would pay
         # reference counting on every bead and step.
         for i in range(n):
@@ -297,6 +300,6 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, wb, w
                 probe_out[k, p] = np.sqrt(f2[probes[p]])
             probe_count[0] = k + 1
         if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
-            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, wb, wn, wd, wk, wr)
+            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0)
             energy_count[0] += 1
     return t

@@ -14,7 +14,8 @@ Time step
     the striker velocity and the analytic pass's largest peak bead velocity),
     :math:`t_c = 2.9432\,\delta_m / v` with :math:`\delta_m = (5\mu v^2/4K)^{2/5}`
     (mu the reduced mass; a wall has infinite mass), divided by ``safety``
-    (default 200 steps per contact).  A ``dt`` above ``t_c / 10`` cannot resolve a
+    (default 1000 steps per contact, which holds the relative energy error of velocity
+    Verlet below 1e-6).  A ``dt`` above ``t_c / 10`` cannot resolve a
     contact and is refused with the largest safe value.
 
 End time
@@ -44,7 +45,7 @@ __all__ = ["DemResult", "simulate", "contact_time", "discrete_wave_profile", "IN
 
 INTEGRATORS = {"verlet": kernels.VERLET, "rk4": kernels.RK4}
 MIN_STEPS_PER_CONTACT = 10
-DEFAULT_SAFETY = 200.0
+DEFAULT_SAFETY = 1000.0
 
 
 def contact_time(reduced_mass, stiffness, velocity):
@@ -76,6 +77,8 @@ class DemResult:
         ``probe_force`` (N, shape (len(probe_t), len(probe_beads))) hold it.
     energy_t, energy : ndarray
         Total energy (kinetic + contact potentials, J) over time.
+    final_pos, final_vel : ndarray, shape (n, 3)
+        Bead centres and velocities at ``t_end``.
     dt, t_end : float
     steps : int
     wall_time_s : float
@@ -91,6 +94,8 @@ class DemResult:
     probe_force: np.ndarray
     energy_t: np.ndarray
     energy: np.ndarray
+    final_pos: np.ndarray
+    final_vel: np.ndarray
     dt: float
     t_end: float
     steps: int
@@ -175,6 +180,11 @@ class DemResult:
                          if k == "source"))
 
 
+def _widen(a):
+    """(n, 2) arrays of a 2d run back to (n, 3), z = 0."""
+    return a.copy() if a.shape[1] == 3 else np.column_stack([a, np.zeros(len(a))])
+
+
 def _finite(x):
     x = float(x)
     return x if math.isfinite(x) else None
@@ -199,25 +209,22 @@ def discrete_wave_profile(bead: Bead, half_width: int = 8):
     """
     n, peak_bead, v0 = 60, 35, 0.44
     m, r = bead.mass, bead.radius
-    pos = np.zeros((n, 3))
-    pos[:, 0] = np.arange(n) * bead.diameter
     from ..materials import bead_bead_stiffness
 
     k = bead_bead_stiffness(bead, bead)
     ci = np.arange(n - 1, dtype=np.int64)
-    cj = ci + 1
-    ck = np.full(n - 1, k)
-    cr = np.full(n - 1, 2 * r)
-    walls = (np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0))
+    contacts = (ci, ci + 1, np.full(n - 1, k), np.full(n - 1, 2 * r), np.column_stack([np.full(n - 1, 2 * r),
+                                                                                     np.zeros(n - 1)]))
+    walls = (np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
     dt = float(contact_time(0.5 * m, k, v0)) / 2000.0
 
     def integrate(steps):
-        x = pos.copy()
-        v = np.zeros((n, 3))
+        x = np.zeros((n, 2))
+        v = np.zeros((n, 2))
         v[0, 0] = v0
-        st = _State(n, np.full(n, 1e-30))
-        kernels.forces(x, ci, cj, ck, cr, *walls, st.force, st.absf)
-        _run_chunk(kernels.VERLET, steps, dt, 0.0, x, v, np.full(n, 1 / m), np.full(n, m), (ci, cj, ck, cr),
+        st = _State(n, np.full(n, 1e-30), 2)
+        kernels.forces(x, *contacts, *walls, st.force, st.absf)
+        _run_chunk(kernels.VERLET, steps, dt, 0.0, x, v, np.full(n, 1 / m), np.full(n, m), contacts,
                    walls, st, np.zeros(0, np.int64), 0, None, 0, None, 0)
         return x, v, st
 
@@ -226,7 +233,7 @@ def discrete_wave_profile(bead: Bead, half_width: int = 8):
     steps = int(round(st.tpeak[peak_bead] / dt))
     x, v, st2 = integrate(steps)
     idx = np.arange(peak_bead + half_width, peak_bead - half_width - 1, -1)
-    overlaps = 2 * r - (x[idx[:-1], 0] - x[idx[1:], 0])
+    overlaps = x[idx[1:], 0] - x[idx[:-1], 0]  # displacements: the bead behind has moved further
     overlaps = np.maximum(overlaps, 0.0)
     return overlaps, v[idx, 0].copy(), float(math.sqrt(st.peak2[peak_bead]))
 
@@ -366,19 +373,16 @@ def simulate(
         t_end = _end_time(G, model, analytic, bead_of)
     elif not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise GranularGraphError(f"t_end must be a finite number > 0 (s), got {t_end!r}")
-    steps = max(1, int(math.ceil(t_end / dt)))
+    steps = max(1, int(math.ceil(t_end / dt * (1.0 - 1e-12))))  # t_end = k dt gives k steps, not k + 1
     probe_idx = _probe_beads(G, model, probes)
     if probe_stride is None:
         tau = min(pulse_duration(bead_of[i], expected[i]) for i in probe_idx) if len(probe_idx) else t_end
         probe_stride = max(1, int(tau / dt / 20))
     n_probe = steps // probe_stride if len(probe_idx) else 0
     energy_stride = max(1, steps // max(1, energy_samples))
-    dim = 3 if model.mode == "3d" else 2  # 2d: beads never leave the plane, so carry two coordinates
-    st = _State(n, (threshold * expected) ** 2, dim)
-    pos, vel = np.ascontiguousarray(model.pos[:, :dim]), np.ascontiguousarray(model.vel[:, :dim])
-    inv_mass, contacts = 1.0 / model.mass, (model.contact_i, model.contact_j, model.contact_k, model.contact_r)
-    walls = (model.wall_bead, np.ascontiguousarray(model.wall_normal[:, :dim]), model.wall_offset, model.wall_k,
-             model.wall_r)
+    pos, vel, contacts, walls = model.kernel_arrays()  # pos: displacements from model.pos
+    st = _State(n, (threshold * expected) ** 2, pos.shape[1])
+    inv_mass = 1.0 / model.mass
     probe_out = np.zeros((n_probe, max(1, len(probe_idx))))
     energy_out = np.zeros(steps // energy_stride + 1)
     counters = (np.zeros(1, np.int64), np.zeros(1, np.int64))
@@ -416,6 +420,8 @@ def simulate(
         probe_force=probe_out[: int(counters[0][0]), : len(probe_idx)],
         energy_t=np.concatenate([[0.0], np.arange(1, n_e + 1) * energy_stride * dt]),
         energy=np.concatenate([[e0], energy_out[:n_e]]),
+        final_pos=model.pos + _widen(pos),
+        final_vel=_widen(vel),
         dt=float(dt),
         t_end=float(steps * dt),
         steps=steps,
