@@ -4,8 +4,13 @@ Contract
 --------
 ``granular-graph predict SCENE.toml [--json] [--plot FILE.png] [--trailing]
 [--amplitude F | --striker-velocity V]`` prints the exits table of the analytic
-pass; ``granular-graph demo [--json]`` does the same for the seed's paper
-network, N = 4, alpha = 35 degrees.  With ``--json`` one JSON object goes to
+pass; ``granular-graph demo [--json] [--no-dem]`` does the same for the seed's
+paper network, N = 4, alpha = 35 degrees, with the DEM alongside.
+``granular-graph dem SCENE.toml [--mode 3d|2d] [--integrator verlet|rk4]
+[--dt S] [--striker-velocity V | --amplitude F] [--source striker|inject]
+[--exit free|sensor|extend] [--json] [--out FILE.nc]`` simulates a scene bead
+by bead; ``granular-graph compare SCENE.toml [same options]`` prints the
+analytic pass next to the DEM, exit by exit.  With ``--json`` one JSON object goes to
 stdout.  Every user error (unknown option, bad file, invalid scene) prints one
 line ``granular-graph: error: ...`` on stderr and exits with code 2.
 """
@@ -24,7 +29,7 @@ from .errors import GranularGraphError
 from .propagation import Propagation, propagate
 from .topologies import load_scene, paper_network
 
-__all__ = ["main", "format_table"]
+__all__ = ["main", "format_table", "format_dem"]
 
 PROG = "granular-graph"
 
@@ -56,7 +61,85 @@ def _parser() -> argparse.ArgumentParser:
     excitation(pr)
     de = sub.add_parser("demo", help="the seed's paper network, N = 4, alpha = 35 degrees")
     excitation(de)
+    de.add_argument("--no-dem", action="store_true", help="skip the DEM column")
+    _add_dem_parsers(sub)
     return p
+
+
+def _dem_options(q, *, out: bool):
+    q.add_argument("scene", metavar="SCENE.toml")
+    q.add_argument("--mode", choices=("3d", "2d"), default="3d", help="v-channel walls (3d) or beads in the plane (2d)")
+    q.add_argument("--integrator", choices=("verlet", "rk4"), default="verlet")
+    q.add_argument("--dt", type=float, metavar="S", help="time step (s); default from the Hertz contact time")
+    g = q.add_mutually_exclusive_group()
+    g.add_argument("--striker-velocity", type=float, metavar="V", help="striker velocity (m/s) at every source")
+    g.add_argument("--amplitude", type=float, metavar="F", help="incident particle force (N) at every source")
+    q.add_argument("--source", choices=("striker", "inject"), default="striker",
+                   help="a striker bead, or an injected ideal solitary wave")
+    q.add_argument("--exit", choices=("free", "sensor", "extend"), default="free",
+                   help="free end, sensor wall, or 5 extension beads at every exit")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    if out:
+        q.add_argument("--out", metavar="FILE.nc", help="write the result to a netCDF file")
+
+
+def _add_dem_parsers(sub):
+    _dem_options(sub.add_parser("dem", help="simulate a scene bead by bead (DEM)"), out=True)
+    _dem_options(sub.add_parser("compare", help="analytic pass against the DEM, exit by exit"), out=False)
+
+
+def _simulate_args(args) -> dict:
+    return {"mode": args.mode, "integrator": args.integrator, "dt": args.dt, "source": args.source,
+            "exit": args.exit, "striker_velocity": args.striker_velocity, "amplitude": args.amplitude}
+
+
+def format_dem(G: nx.DiGraph, result) -> str:
+    """The exits and run figures of a DEM result as text."""
+    lines = [f"scene: {G.graph.get('name', 'scene')}",
+             f"DEM {result.model.mode}, {result.integrator}: {result.model.n_beads} beads, {result.steps} steps "
+             f"of {result.dt:.4g} s to {result.t_end * 1e6:.1f} us, {result.wall_time_s:.3g} s "
+             f"({result.bead_steps_per_s:.3g} bead-steps/s), energy drift {result.max_relative_energy_drift:.2e}",
+             "leading pulse at every exit (seed's measure over the exit segment):"]
+    rows = [("node", "r", "amplitude_N", "time_us")]
+    for r in result.exits_table():
+        rows.append((r["node"], "-" if r["r"] is None else f"{r['r']:.6g}",
+                     "-" if r["amplitude"] is None else f"{r['amplitude']:.6g}",
+                     "-" if r["time"] is None else f"{r['time'] * 1e6:.2f}"))
+    widths = [max(len(x[i]) for x in rows) for i in range(len(rows[0]))]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in rows]
+    return "\n".join(lines)
+
+
+def _run_dem(args) -> int:
+    from .compare import cross_validate, format_comparison
+    from .dem import simulate
+
+    G = load_scene(args.scene)
+    if args.command == "compare":
+        cv = cross_validate(G, **_simulate_args(args))
+        if args.json:
+            _dump({"scene": str(G.graph.get("name", "scene")), **cv.to_dict()})
+        else:
+            print(f"scene: {G.graph.get('name', 'scene')}")
+            print(format_comparison(cv))
+        return 0
+    if args.out and not args.out.lower().endswith(".nc"):
+        raise _UsageError(f"--out {args.out}: give a netCDF file name ending in .nc")
+    result = simulate(G, **_simulate_args(args))
+    if args.out:
+        result.write(args.out)
+    if args.json:
+        _dump({"scene": str(G.graph.get("name", "scene")), **result.to_dict()})
+    else:
+        print(format_dem(G, result))
+        if args.out:
+            print(f"result written to {args.out}")
+    return 0
+
+
+def _dump(payload) -> None:
+    json.dump(payload, sys.stdout, indent=2, default=_json_default)
+    sys.stdout.write("\n")
 
 
 def format_table(G: nx.DiGraph, result: Propagation) -> str:
@@ -91,6 +174,8 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
 
 
 def _run(args) -> int:
+    if args.command in ("dem", "compare"):
+        return _run_dem(args)
     if args.command == "demo":
         G = paper_network(4, alpha_deg=35.0)
     else:
@@ -111,12 +196,25 @@ def _run(args) -> int:
             plot_network(G, result).savefig(path, dpi=150)
         except OSError as exc:
             raise _UsageError(f"--plot {args.plot}: {exc.strerror or exc}") from None
+    cv = None
+    if args.command == "demo" and not args.no_dem:
+        from .compare import cross_validate
+
+        cv = cross_validate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity,
+                            leading_only=not args.trailing)
     if args.json:
         payload = {"scene": str(G.graph.get("name", "scene")), **result.to_dict()}
-        json.dump(payload, sys.stdout, indent=2, default=_json_default)
-        sys.stdout.write("\n")
+        if cv is not None:
+            payload["dem"] = cv.to_dict()
+        _dump(payload)
     else:
         print(format_table(G, result))
+        if cv is not None:
+            from .compare import format_comparison
+
+            print()
+            print("cross-validation with the DEM (same striker):")
+            print(format_comparison(cv))
         if args.plot:
             print(f"plot written to {args.plot}")
     return 0

@@ -20,7 +20,7 @@ def run(capsys, *argv):
 
 
 def test_demo_prints_the_paper_network_n4_table(capsys):
-    code, out, err = run(capsys, "demo")
+    code, out, err = run(capsys, "demo", "--no-dem")
     assert code == 0 and err == ""
     lines = out.splitlines()
     assert lines[0].startswith("scene: paper_network(4, alpha_deg=35.0")
@@ -107,3 +107,46 @@ def test_installed_command_runs_without_traceback():
     proc = subprocess.run([sys.executable, "-m", "granular_graph.cli", "predict", "nope.toml"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def test_dem_json_has_the_documented_schema(capsys, tmp_path):
+    out_file = tmp_path / "run.nc"
+    code, out, _ = run(capsys, "dem", "examples/corner_explicit.toml", "--mode", "2d", "--json", "--out", str(out_file))
+    assert code == 0 and out_file.stat().st_size > 0
+    doc = json.loads(out)
+    assert {"exits", "chains", "energy", "steps", "dt", "beads", "wall_time_s", "bead_steps_per_s"} <= set(doc)
+    assert set(doc["exits"][0]) == {"node", "pos", "r", "amplitude", "time"}
+    assert set(doc["chains"][0]) == {"u", "v", "amplitude", "t_first", "t_last"}
+    assert set(doc["energy"]) == {"initial", "max_relative_drift"} and doc["energy"]["max_relative_drift"] < 1e-6
+    # the explicit scene's 48.7 N source, through a 40 degree corner: T_C within 6 %
+    assert doc["exits"][0]["amplitude"] == pytest.approx(48.7 * coef.corner(math.radians(40.0)), rel=0.06)
+
+
+def test_dem_table_and_compare_table(capsys):
+    code, out, _ = run(capsys, "dem", "examples/corner_explicit.toml", "--mode", "2d", "--integrator", "rk4")
+    assert code == 0 and "DEM 2d, rk4" in out and out.splitlines()[-1].startswith("sensor")
+    code, out, _ = run(capsys, "compare", "examples/corner_explicit.toml", "--source", "inject")
+    assert code == 0 and "F_analytic_N" in out and out.splitlines()[-1].startswith("sensor")
+    code, out, _ = run(capsys, "compare", "examples/corner_explicit.toml", "--json")
+    assert json.loads(out)["exits"][0]["node"] == "sensor"
+
+
+def test_demo_adds_the_dem_column(capsys):
+    code, out, _ = run(capsys, "demo")
+    assert code == 0 and "cross-validation with the DEM" in out and "F_dem_N" in out
+    code, out, _ = run(capsys, "demo", "--no-dem")
+    assert "F_dem_N" not in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["dem", "examples/corner_explicit.toml", "--dt", "1e-3"], "cannot resolve a contact"),
+        (["dem", "examples/corner_explicit.toml", "--mode", "4d"], "argument --mode: invalid choice: '4d'"),
+        (["dem", "examples/corner_explicit.toml", "--striker-velocity", "0"], "striker_velocity must be"),
+        (["dem", "examples/corner_explicit.toml", "--out", "run.txt"], "--out run.txt: give a netCDF file name"),
+    ],
+)
+def test_dem_user_errors_print_one_line_and_exit_2(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err
