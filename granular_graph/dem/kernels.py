@@ -41,11 +41,13 @@ RK4 = 1
 _WAITING, _RISING, _DONE = 0, 1, 2
 
 
-@njit(cache=True)
-def _contacts3(u, ci, cj, ck, cr, cs, force, absf):
+@njit(cache=True, error_model="numpy")
+def _contacts3(u, ci, cj, ck, cr, cs, force, absf, awake):
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
+        if awake[i] == 0 and awake[j] == 0:
+            continue  # neither bead has ever moved: the pair still just touches
         dx = cs[c, 0] + (u[j, 0] - u[i, 0])
         dy = cs[c, 1] + (u[j, 1] - u[i, 1])
         dz = cs[c, 2] + (u[j, 2] - u[i, 2])
@@ -73,14 +75,18 @@ def _contacts3(u, ci, cj, ck, cr, cs, force, absf):
             absf[j, 0] += ax
             absf[j, 1] += ay
             absf[j, 2] += az
+            awake[i] = 1
+            awake[j] = 1
 
 
-@njit(cache=True)
-def _contacts2(u, ci, cj, ck, cr, cs, force, absf):
+@njit(cache=True, error_model="numpy")
+def _contacts2(u, ci, cj, ck, cr, cs, force, absf, awake):
     # The same Hertz law for beads confined to the plane (u has two columns).
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
+        if awake[i] == 0 and awake[j] == 0:
+            continue
         dx = cs[c, 0] + (u[j, 0] - u[i, 0])
         dy = cs[c, 1] + (u[j, 1] - u[i, 1])
         d2 = dx * dx + dy * dy
@@ -101,12 +107,16 @@ def _contacts2(u, ci, cj, ck, cr, cs, force, absf):
             absf[i, 1] += ay
             absf[j, 0] += ax
             absf[j, 1] += ay
+            awake[i] = 1
+            awake[j] = 1
 
 
-@njit(cache=True)
-def _walls3(u, wb, wn, wk, w0, force, absf):
+@njit(cache=True, error_model="numpy")
+def _walls3(u, wb, wn, wk, w0, force, absf, awake):
     for w in range(wb.shape[0]):
         b = wb[w]
+        if awake[b] == 0:
+            continue
         nx = wn[w, 0]
         ny = wn[w, 1]
         nz = wn[w, 2]
@@ -121,10 +131,12 @@ def _walls3(u, wb, wn, wk, w0, force, absf):
             absf[b, 2] += abs(f * nz)
 
 
-@njit(cache=True)
-def _walls2(u, wb, wn, wk, w0, force, absf):
+@njit(cache=True, error_model="numpy")
+def _walls2(u, wb, wn, wk, w0, force, absf, awake):
     for w in range(wb.shape[0]):
         b = wb[w]
+        if awake[b] == 0:
+            continue
         nx = wn[w, 0]
         ny = wn[w, 1]
         delta = w0[w] - (u[b, 0] * nx + u[b, 1] * ny)
@@ -136,7 +148,7 @@ def _walls2(u, wb, wn, wk, w0, force, absf):
             absf[b, 1] += abs(f * ny)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf):
     """Net force on every bead (``force``) and the sums of |force components| (``absf``).
 
@@ -144,20 +156,20 @@ def forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf):
     """
     force[:, :] = 0.0
     absf[:, :] = 0.0
-    _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
+    _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf, np.ones(u.shape[0], np.uint8))
 
 
-@njit(cache=True)
-def _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf):
+@njit(cache=True, error_model="numpy")
+def _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf, awake):
     if u.shape[1] == 3:
-        _contacts3(u, ci, cj, ck, cr, cs, force, absf)
-        _walls3(u, wb, wn, wk, w0, force, absf)
+        _contacts3(u, ci, cj, ck, cr, cs, force, absf, awake)
+        _walls3(u, wb, wn, wk, w0, force, absf, awake)
     else:
-        _contacts2(u, ci, cj, ck, cr, cs, force, absf)
-        _walls2(u, wb, wn, wk, w0, force, absf)
+        _contacts2(u, ci, cj, ck, cr, cs, force, absf, awake)
+        _walls2(u, wb, wn, wk, w0, force, absf, awake)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def particle_force(absf, out):
     """The seed's F_i of every bead from the |component| sums."""
     for i in range(absf.shape[0]):
@@ -167,7 +179,7 @@ def particle_force(absf, out):
         out[i] = 0.5 * np.sqrt(q)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def energy(u, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0):
     """Kinetic energy plus the Hertz potentials (2/5) K delta^(5/2) of contacts and walls."""
     dim = u.shape[1]
@@ -196,10 +208,11 @@ def energy(u, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0):
     return e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0,
         force, absf, f2, thr2, state, peak2, tpeak, left2, right2, prev2,
-        probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, step0):
+        probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, step0,
+        awake):
     """Advance ``n_steps`` steps from time ``t0``; returns the new time.
 
     ``force``/``absf`` must hold the forces at ``pos`` on entry (they do on
@@ -208,6 +221,11 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
     ``energy_stride`` steps (global step counter ``step0`` + k), into
     preallocated outputs at the rows given by ``probe_count[0]`` /
     ``energy_count[0]``, which are advanced.
+
+    ``awake[i]`` is 0 for a bead that has never moved nor felt a force: such a
+    bead stays exactly where it is, so velocity Verlet skips its contacts
+    (unless the other end is awake), walls and tracker; a contact that closes
+    wakes both its beads.  RK4 treats every bead as awake.
     """
     n = pos.shape[0]
     dim = pos.shape[1]
@@ -222,6 +240,8 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
     for i in range(n):
         for a in range(dim):
             hm[i * dim + a] = h * inv_mass[i]
+    if method == 1:
+        awake[:] = 1
     x0 = np.empty_like(pos) if method == 1 else pos
     v0 = np.empty_like(vel) if method == 1 else vel
     kx = np.empty_like(pos) if method == 1 else pos
@@ -230,13 +250,13 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
         t = t0 + (step + 1) * dt
         if method == 0:
             # Velocity Verlet, fused: kick + drift + clear the accumulators in one flat,
-            # vectorisable pass over the n * dim components ...
+            # vectorisable pass over the n * dim components (a no-op for sleeping beads) ...
             for k in range(nd):
                 vf[k] += hm[k] * ff[k]
                 pf[k] += dt * vf[k]
                 ff[k] = 0.0
                 af[k] = 0.0
-            _add_forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
+            _add_forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf, awake)
             # ... then the second kick.
             for k in range(nd):
                 vf[k] += hm[k] * ff[k]
@@ -266,8 +286,10 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
                     vel[i, a] = v0[i, a] + dt / 6.0 * kv[i, a]
             forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
         # Leading-pulse trackers, written out here: a helper taking the arrays would pay
-        # reference counting on every bead and step.
+        # reference counting on every bead and step.  Beads still asleep feel nothing.
         for i in range(n):
+            if awake[i] == 0:
+                continue
             x = 0.0
             for a in range(dim):
                 x += absf[i, a] * absf[i, a]

@@ -252,6 +252,13 @@ class _State:
         self.left2 = np.zeros(n)
         self.right2 = np.full(n, -1.0)
         self.prev2 = np.zeros(n)
+        self.awake = None
+
+    def wake(self, pos, vel, contacts, walls):
+        """On first use, wake every bead that moves, is displaced or feels a force at the start."""
+        if self.awake is None:
+            moving = np.any(vel != 0.0, axis=1) | np.any(self.force != 0.0, axis=1) | np.any(pos != 0.0, axis=1)
+            self.awake = moving.astype(np.uint8)
 
 
 def _run_chunk(method, steps, dt, t0, pos, vel, inv_mass, mass, contacts, walls, st, probes, probe_stride,
@@ -262,10 +269,11 @@ def _run_chunk(method, steps, dt, t0, pos, vel, inv_mass, mass, contacts, walls,
         energy_out = np.zeros(0)
     if counters is None:
         counters = (np.zeros(1, np.int64), np.zeros(1, np.int64))
+    st.wake(pos, vel, contacts, walls)
     return kernels.run(method, steps, dt, t0, pos, vel, inv_mass, mass, *contacts, *walls,
                        st.force, st.absf, st.f2, st.thr2, st.state, st.peak2, st.tpeak, st.left2, st.right2,
                        st.prev2, probes, probe_stride, probe_out, counters[0], energy_stride, energy_out,
-                       counters[1], step0)
+                       counters[1], step0, st.awake)
 
 
 def _refined_peaks(st: _State, dt: float):
