@@ -1,0 +1,98 @@
+"""DEM speed: bead-steps per second, accuracy of the chain amplitude, compile time.
+
+Run:  python validation/benchmarks/dem_speed.py [--full]
+
+* A straight steel chain struck at 0.44 m/s, 2,000 beads, the wave run through
+  it (2d and 3d), at the time step that gives 1e-5 on the amplitude
+  (``safety=150`` steps per contact); the amplitude is compared with the
+  independent scipy reference of the same chain, 49.372894 N.
+* A 10,000-bead chain with every bead awake (the worst case: no sleeping beads
+  to skip), 20,000 steps; with ``--full`` also the 10,000-bead traverse.
+* The seed's long-branch network, N = 6, 3d, at the default time step.
+* First-call time (numba compilation + run) in a fresh process with an empty
+  numba cache, and again with the cache filled.
+All single core (numba kernels are serial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+REFERENCE_F = 49.372894  # N: validation/solitary_wave/measure.py (scipy DOP853, rtol 1e-12)
+
+
+def chain_run(n, mode, **kw):
+    from granular_graph.dem import simulate
+    from granular_graph.topologies import chain
+
+    r = simulate(chain(n), mode=mode, **kw)
+    f, _ = r.chain_peaks("source", "exit")
+    return r, f
+
+
+def first_call(cache_dir: str) -> float:
+    code = ("import time; t = time.perf_counter(); from granular_graph.dem import simulate; "
+            "from granular_graph.topologies import chain; simulate(chain(10)); simulate(chain(10), mode='2d'); "
+            "simulate(chain(10), integrator='rk4'); print(time.perf_counter() - t)")
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--full", action="store_true", help="also run the wave through 10,000 beads (minutes)")
+    args = p.parse_args()
+    chain_run(20, "2d")  # compile outside the timings
+    chain_run(20, "3d")
+    print("chain struck at 0.44 m/s, safety = 150 steps per contact")
+    print(f"{'beads':>6} {'mode':>4} {'steps':>8} {'wall s':>8} {'ns/bead-step':>13} {'amplitude N':>12} {'rel err':>9}")
+    sizes = [2000] + ([10000] if args.full else [])
+    for n in sizes:
+        for mode in ("2d", "3d"):
+            r, f = chain_run(n, mode, safety=150, probes=None)
+            amp = f[n // 2 - 100: n // 2 + 100].mean()
+            print(f"{n:>6} {mode:>4} {r.steps:>8} {r.wall_time_s:>8.2f} {1e9 / r.bead_steps_per_s:>13.2f} "
+                  f"{amp:>12.6f} {amp / REFERENCE_F - 1:>9.1e}")
+    print("\n10,000-bead chain, every bead awake, 20,000 steps")
+    from granular_graph.dem import kernels
+    from granular_graph.dem.geometry import build_model
+    from granular_graph.dem.simulate import _run_chunk, _State
+    from granular_graph.topologies import chain
+
+    for mode in ("2d", "3d"):
+        m = build_model(chain(10_000), mode=mode)
+        pos, vel, contacts, walls = m.kernel_arrays()
+        vel[:, 0] = 1e-12  # wakes every bead; physically nothing
+        st = _State(m.n_beads, np.full(m.n_beads, 1.0), pos.shape[1])
+        kernels.forces(pos, *contacts, *walls, st.force, st.absf)
+        args_ = (pos, vel, 1 / m.mass, m.mass, contacts, walls, st, np.zeros(0, np.int64), 0, None, 0, None, 0)
+        _run_chunk(0, 10, 2e-7, 0.0, *args_)
+        t = time.perf_counter()
+        _run_chunk(0, 20_000, 2e-7, 0.0, *args_)
+        wall = time.perf_counter() - t
+        print(f"  {mode}: {1e9 * wall / (20_000 * m.n_beads):.2f} ns per bead-step")
+    print("\nlong-branch paper network N = 6 (16 beads per chain), 3d, default dt")
+    from granular_graph.dem import simulate
+    from granular_graph.topologies import paper_network
+
+    r = simulate(paper_network(6, branch_beads=16), mode="3d")
+    print(f"  {r.model.n_beads} beads, {r.steps} steps, {r.wall_time_s:.2f} s, "
+          f"{r.bead_steps_per_s:.3g} bead-steps/s = {1e9 / r.bead_steps_per_s:.2f} ns per bead-step, "
+          f"energy drift {r.max_relative_energy_drift:.1e}")
+    with tempfile.TemporaryDirectory() as cache:
+        cold = first_call(cache)
+        warm = first_call(cache)
+    print(f"\nfirst call (3 small runs: verlet 3d, verlet 2d, rk4), fresh process: "
+          f"{cold:.2f} s with an empty numba cache, {warm:.2f} s with the cache")
+
+
+if __name__ == "__main__":
+    main()
