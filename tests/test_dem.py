@@ -216,3 +216,21 @@ def test_leading_pulse_is_the_first_peak_not_the_largest():
     # the upper (weak) wave is slower; the lower (strong) one leads at the exit
     f_exit = exit_amplitude(res, "exit")
     assert f_exit == pytest.approx(40.0 * coef.corner(math.radians(35.0)), rel=0.06)
+
+
+def test_progress_bar_only_on_a_terminal_for_long_runs(capsys):
+    from granular_graph.dem.simulate import _want_progress
+
+    assert not _want_progress(None, 100.0)  # pytest's stderr is not a terminal
+    assert not _want_progress(None, 1.0)
+    assert _want_progress(True, 0.0) and not _want_progress(False, 1e9)
+    simulate(chain(10), mode="2d", progress=True)  # a forced bar goes to stderr and closes
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_corner_without_backing_wall_loses_more_than_with_it():
+    G = corner(35.0, 20, 20)
+    backed = simulate(G, source="inject", amplitude=40.0, safety=300)
+    bare = simulate(G, source="inject", amplitude=40.0, safety=300, corner_backing=False)
+    assert len(bare.model.wall_bead) == len(backed.model.wall_bead) - 1
+    assert chain_amplitude(bare, "corner", "exit") < chain_amplitude(backed, "corner", "exit")

@@ -185,6 +185,7 @@ def build_model(
     sensor: Material | None = None,
     extension_beads: int = 5,
     contact_gap: float = 0.05,
+    corner_backing: bool = True,
 ) -> DemModel:
     """Compile the scene ``G`` into a :class:`DemModel`.
 
@@ -211,6 +212,9 @@ def build_model(
         Sensor wall material (default the exit bead's own material).
     contact_gap : float
         Pairs starting within this many diameters of touching become contacts.
+    corner_backing : bool
+        Back every corner bead with a wall on the outside of its bend (default);
+        without it the corner bead is held only by its channel.
 
     Examples
     --------
@@ -252,7 +256,7 @@ def build_model(
     n_graph = len(B.pos)
     backing = []  # (bead index, unit normal into the bead) of corner backings and sensor walls
     for n in L.order:
-        if L.kind[n] == "corner":
+        if L.kind[n] == "corner" and corner_backing:
             ti = _unit(*L.vector(L.pred[n][0], n))
             to = _unit(*L.vector(n, L.succ[n][0]))
             out = _unit(ti[0] - to[0], ti[1] - to[1])  # where the bend pushes its bead
@@ -312,7 +316,8 @@ def build_model(
                 prev, dist = i, dist + bead.diameter
     return _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_beads, contact_gap,
                      {"mode": mode, "source": source, "exit": exit, "wall": wall.name,
-                      "extension_beads": extension_beads if exit == "extend" else 0})
+                      "extension_beads": extension_beads if exit == "extend" else 0,
+                      "corner_backing": corner_backing})
 
 
 def _striker_for(bead: Bead, amplitude: float) -> float:

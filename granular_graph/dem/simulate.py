@@ -305,6 +305,7 @@ def simulate(
     wall: Material = VEROCLEAR,
     sensor: Material | None = None,
     extension_beads: int = 5,
+    corner_backing: bool = True,
     probes="exits",
     probe_stride: int | None = None,
     energy_samples: int = 200,
@@ -318,7 +319,7 @@ def simulate(
     ----------
     G : networkx.DiGraph
         A valid scene.
-    mode, source, exit, wall, sensor, extension_beads, striker_velocity, amplitude
+    mode, source, exit, wall, sensor, extension_beads, corner_backing, striker_velocity, amplitude
         As in :func:`~granular_graph.dem.geometry.build_model`.
     integrator : {"verlet", "rk4"}
         Velocity Verlet (one force evaluation a step) or classical RK4 (four).
@@ -348,7 +349,8 @@ def simulate(
     if integrator not in INTEGRATORS:
         raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
     model = build_model(G, mode=mode, wall=wall, source=source, striker_velocity=striker_velocity,
-                        amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads)
+                        amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads,
+                        corner_backing=corner_backing)
     incident = _incident(G, model, amplitude, striker_velocity)
     analytic = propagate(G, amplitude=incident)
     n = model.n_beads
