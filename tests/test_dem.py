@@ -13,12 +13,13 @@ import pytest
 
 from granular_graph import coefficients as coef
 from granular_graph.dem import build_model, kernels, simulate
-from granular_graph.dem.analysis import chain_amplitude, exit_amplitude
+from granular_graph.dem.analysis import chain_amplitude, exit_amplitude, leading_peak, pulse_train
 from granular_graph.dem.io import read_netcdf
 from granular_graph.dem.simulate import _run_chunk, _State, contact_time
 from granular_graph.errors import ExcitationError, GeometryError, GranularGraphError, SourceError
 from granular_graph.materials import DEFAULT_BEAD
 from granular_graph.solitary import PARTICLE_TO_CONTACT
+from granular_graph.propagation import propagate
 from granular_graph.topologies import chain, corner, paper_network, y_merge, y_split
 
 D = DEFAULT_BEAD.diameter
@@ -207,15 +208,37 @@ def test_result_records_probes_energy_and_run_figures(tmp_path, struck_chain):
 
 
 def test_leading_pulse_is_the_first_peak_not_the_largest():
-    """A late source sends a second, larger pulse down the same exit chain of a merge."""
+    """A weak pulse reaches the merge first and a strong one later: both go down the exit
+    chain, and the leading pulse recorded there is the weak, first one."""
     G = y_merge(35.0, 20, 20)
-    G.nodes["source.upper"]["amplitude"] = 10.0
-    G.nodes["source.lower"]["amplitude"] = 40.0
-    G.nodes["source.upper"]["time"] = 0.0
-    res = simulate(G, source="inject", mode="2d", safety=300)
-    # the upper (weak) wave is slower; the lower (strong) one leads at the exit
-    f_exit = exit_amplitude(res, "exit")
-    assert f_exit == pytest.approx(40.0 * coef.corner(math.radians(35.0)), rel=0.06)
+    G.nodes["source.upper"]["striker_velocity"] = 0.2
+    G.nodes["source.lower"]["striker_velocity"] = 0.44
+    G.nodes["source.lower"]["time"] = 400e-6  # a free flight: too late to catch up in 20 beads
+    res = simulate(G, mode="2d", safety=300, probes=["exit"], t_end=1.6e-3)
+    analytic = propagate(G, leading_only=False).chains["merge", "exit"]
+    assert len(analytic) == 2 and analytic[0].amplitude < analytic[1].amplitude
+    lead = chain_amplitude(res, "merge", "exit")
+    assert lead == pytest.approx(analytic[0].amplitude, rel=0.06)
+    # the probe history at the exit shows the train: the first peak, then the larger one
+    peaks, times = pulse_train(res.probe_t, res.probe_force[:, 0], 0.2 * analytic[0].amplitude)
+    assert len(peaks) >= 2 and peaks[1] > peaks[0]  # (at the free end bead, both read low)
+    first, _ = leading_peak(res.probe_t, res.probe_force[:, 0], 0.2 * analytic[0].amplitude)
+    assert first == pytest.approx(peaks[0])
+
+
+def test_delayed_injected_source_is_refused():
+    G = y_merge(35.0, 10, 10)
+    G.nodes["source.lower"]["time"] = 1e-4
+    with pytest.raises(SourceError, match="'source.lower' starts at time"):
+        build_model(G, source="inject", amplitude=10.0)
+
+
+def test_online_leading_peaks_match_the_recorded_histories():
+    res = simulate(y_split(40.0, 12, 12), mode="3d", probes="all", probe_stride=1, safety=300)
+    for i in (res.model.node_bead["exit.upper"], res.model.chain_beads["split", "exit.lower"][5]):
+        k = list(res.probe_beads).index(i)
+        f, t = leading_peak(res.probe_t, res.probe_force[:, k], 0.5 * res.peak_force[i])
+        assert f == pytest.approx(res.peak_force[i], rel=1e-9) and t == pytest.approx(res.peak_time[i], rel=1e-9)
 
 
 def test_progress_bar_only_on_a_terminal_for_long_runs(capsys):

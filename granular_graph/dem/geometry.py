@@ -11,7 +11,8 @@ beads overlap is refused, naming both beads.
 Beads
     Every junction bead (at its node's ``pos``, z = 0) and every chain bead
     (:meth:`~granular_graph.network.Layout.chain_beads`), then the beads the
-    DEM adds: a **striker** behind each source (``source="striker"``), **ghost**
+    DEM adds: a **striker** behind each source (``source="striker"``; a source's
+    ``time`` puts it that much free flight further back), **ghost**
     beads carrying an injected ideal solitary wave (``source="inject"``), and
     **extension** beads beyond each exit (``exit="extend"``).
 
@@ -42,7 +43,7 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..errors import ExcitationError, GeometryError, GranularGraphError
+from ..errors import ExcitationError, GeometryError, GranularGraphError, SourceError
 from ..materials import VEROCLEAR, Bead, Material, bead_bead_stiffness, bead_wall_stiffness
 from ..network import validated_layout
 from ..solitary import striker_amplitude
@@ -279,10 +280,17 @@ def build_model(
             if v is None:
                 f = amplitude if amplitude is not None else data.get("amplitude")
                 v = _striker_for(bead, f) if f is not None else data.get("striker_velocity", 0.44)
-            xy = (L.pos[s][0] - t[0] * (r_s + bead.radius), L.pos[s][1] - t[1] * (r_s + bead.radius))
+            # A source's `time` is a free flight: the striker starts v * time further back.
+            back = r_s + bead.radius + v * float(data.get("time", 0.0))
+            xy = (L.pos[s][0] - t[0] * back, L.pos[s][1] - t[1] * back)
             k = B.add(xy, bead, ("striker", s), t, vel=(v * t[0], v * t[1]))
             topo_pairs.append((k, sb))
         else:
+            if float(data.get("time", 0.0)) != 0.0:
+                raise SourceError(
+                    f"source {s!r} starts at time = {data['time']!r} s; an injected wave starts at t = 0 "
+                    "(use source='striker' for delayed sources)"
+                )
             f = amplitude
             if f is None:
                 v = striker_velocity or data.get("striker_velocity", 0.44)
