@@ -83,8 +83,7 @@ def cross_validate(G: nx.DiGraph, *, dem: DemResult | None = None, leading_only:
     """
     if dem is None:
         dem = simulate(G, **simulate_options)
-    amp = dem.settings.get("incident_amplitude")
-    analytic = propagate(G, amplitude=amp, leading_only=leading_only)
+    analytic = propagate(G, **dem.settings["excitation"], leading_only=leading_only)
     t0 = dem.source_time()
     exits = []
     for row in analytic.exits:

@@ -86,6 +86,8 @@ class DemModel:
         Stiffness of every wall contact.
     wall_overlap : ndarray, shape (w,)
         Reference overlap (0: walls touch their beads); delta = overlap - normal . u.
+    beads : tuple of Bead
+        Per bead, its material and size.
     labels : tuple
         Per bead: ``("node", id)``, ``("chain", (u, v), k)``, ``("striker", source)``,
         ``("ghost", source, k)`` or ``("extension", exit, k)``.
@@ -111,6 +113,7 @@ class DemModel:
     wall_k: np.ndarray
     wall_overlap: np.ndarray
     labels: tuple
+    beads: tuple
     node_bead: dict
     chain_beads: dict
     settings: dict = field(default_factory=dict)
@@ -406,6 +409,7 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         wall_k=np.array(wk, dtype=float),
         wall_overlap=np.zeros(len(wb)),
         labels=model_labels,
+        beads=tuple(beads),
         node_bead=node_bead,
         chain_beads=chain_beads,
         settings=settings,

@@ -351,8 +351,8 @@ def simulate(
     model = build_model(G, mode=mode, wall=wall, source=source, striker_velocity=striker_velocity,
                         amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads,
                         corner_backing=corner_backing)
-    incident = _incident(G, model, amplitude, striker_velocity)
-    analytic = propagate(G, amplitude=incident)
+    excitation = _excitation(amplitude, striker_velocity)
+    analytic = propagate(G, **excitation)
     n = model.n_beads
     # Expected leading amplitude of every bead, for the detection thresholds and the time step.
     expected = np.full(n, np.nan)
@@ -366,7 +366,7 @@ def simulate(
             expected[i] = analytic.incident[lab[1]][0]
         elif lab[0] == "extension":
             expected[i] = analytic.exit(lab[1]).amplitude
-    bead_of = _beads(G, model)
+    bead_of = model.beads
     v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
                  max(peak_particle_velocity(bead_of[i], expected[i]) for i in range(n)))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
@@ -437,43 +437,18 @@ def simulate(
         steps=steps,
         wall_time_s=wall_time,
         integrator=integrator,
-        settings={**model.settings, "incident_amplitude": incident, "safety": safety, "threshold": threshold, "contact_time": tc,
+        settings={**model.settings, "excitation": excitation, "safety": safety, "threshold": threshold, "contact_time": tc,
                   "probe_stride": probe_stride, "energy_stride": energy_stride},
     )
 
 
-def _incident(G, model, amplitude, striker_velocity):
-    """The incident amplitude the analytic pass should use for this run (None: the sources' own)."""
+def _excitation(amplitude, striker_velocity) -> dict:
+    """The analytic pass's excitation for this run ({}: each source's own)."""
     if amplitude is not None:
-        return amplitude
+        return {"amplitude": amplitude}
     if striker_velocity is not None:
-        from ..solitary import striker_amplitude
-
-        (s, *_) = [n for n, k in G.nodes(data="kind") if k == "source"]
-        (child,) = G.successors(s)
-        from ..network import edge_bead
-
-        return striker_amplitude(edge_bead(G, s, child), striker_velocity)
-    return None
-
-
-def _beads(G, model) -> list[Bead]:
-    from ..network import Layout
-
-    L = Layout(G)
-    out: list = [None] * model.n_beads
-    for n, i in model.node_bead.items():
-        out[i] = L.node_bead[n]
-    for e, idx in model.chain_beads.items():
-        for i in idx:
-            out[i] = L.edge_bead[e]
-    for i, lab in enumerate(model.labels):
-        if out[i] is None:  # striker, ghost and extension beads are like their neighbour chain's
-            node = lab[1]
-            nb = list(G.successors(node)) if lab[0] != "extension" else list(G.predecessors(node))
-            e = (node, nb[0]) if lab[0] != "extension" else (nb[0], node)
-            out[i] = L.edge_bead[e]
-    return out
+        return {"striker_velocity": striker_velocity}
+    return {}
 
 
 def _shortest_contact_time(model: DemModel, v: float) -> float:
@@ -492,14 +467,13 @@ def _end_time(G, model, analytic, bead_of) -> float:
         if model.settings["exit"] == "extend":
             t += model.settings["extension_beads"] * bead_of[i].diameter / wave_speed(bead_of[i], row.amplitude)
         worst = max(worst, 1.1 * t + 3 * pulse_duration(bead_of[i], row.amplitude))
-    for i, lab in enumerate(model.labels):  # an injected wave starts upstream of its source
-        if lab[0] == "ghost":
-            worst += 0.0
     n_ghost = sum(1 for lab in model.labels if lab[0] == "ghost")
     if n_ghost:
         src = next(lab[1] for lab in model.labels if lab[0] == "ghost")
         i = model.node_bead[src]
-        worst += (n_ghost // len(analytic.incident)) * bead_of[i].diameter / wave_speed(bead_of[i], analytic.incident[src][0])
+        # an injected wave starts on ghost beads upstream of its source
+        speed = wave_speed(bead_of[i], analytic.incident[src][0])
+        worst += (n_ghost // len(analytic.incident)) * bead_of[i].diameter / speed
     return worst
 
 
