@@ -125,19 +125,25 @@ def exit_amplitude(result, node) -> float:
     return segment_amplitude(result.peak_force[np.array(idx, dtype=np.int64)]) if idx else math.nan
 
 
-def middle_amplitudes(levels, r, amplitudes) -> np.ndarray:
-    """F_middle per level: the r = 0 exit for even N, the regression of log F over r for odd N.
+def middle_amplitudes(levels, r, amplitudes, *, xi0_single=None) -> np.ndarray:
+    """F_middle per level: the r = 0 exit for even N, the regression of log F over |r| for odd N.
 
     Parameters
     ----------
     levels : sequence of int
     r, amplitudes : sequences of arrays, one per level (the exits' r and amplitudes)
+    xi0_single : float, optional
+        For a level whose exits all share one |r| (N = 1), no regression exists; the seed
+        extrapolates with the theoretical xi0, F_middle = F exp(N |r| / xi0).  Without it
+        such a level gets NaN.
     """
     out = []
     for n, rr, ff in zip(levels, r, amplitudes):
         rr, ff = np.abs(np.asarray(rr, float)), np.asarray(ff, float)
         if n % 2 == 0 and np.any(rr == 0):
             out.append(float(np.mean(ff[rr == 0])))
+        elif len(np.unique(rr)) == 1:
+            out.append(float(np.mean(ff) * np.exp(n * rr[0] / xi0_single)) if xi0_single else math.nan)
         else:
             slope, intercept = np.polyfit(rr, np.log(ff), 1)
             out.append(float(np.exp(intercept)))
@@ -162,7 +168,7 @@ def fit_n0(levels, middle, *, exclude_first: bool = True) -> tuple[float, float]
     return float(-1.0 / slope), float(intercept)
 
 
-def fit_xi0(levels, r, amplitudes, *, exclude_first: bool = True) -> float:
+def fit_xi0(levels, r, amplitudes, *, exclude_first: bool = True, xi0_single=None) -> float:
     """xi0 from log(F / F_middle) = -N |r| / xi0 over all levels (N = 1 excluded).
 
     Examples
@@ -174,10 +180,10 @@ def fit_xi0(levels, r, amplitudes, *, exclude_first: bool = True) -> float:
     >>> round(fit_xi0(levels, r, amps), 6)
     1.557
     """
-    mids = middle_amplitudes(levels, r, amplitudes)
+    mids = middle_amplitudes(levels, r, amplitudes, xi0_single=xi0_single)
     ys, logs = [], []
     for n, rr, ff, mid in zip(levels, r, amplitudes, mids):
-        if exclude_first and n <= 1:
+        if (exclude_first and n <= 1) or not math.isfinite(mid):
             continue
         ys.extend(n * np.abs(np.asarray(rr, float)))
         logs.extend(np.log(np.asarray(ff, float) / mid))

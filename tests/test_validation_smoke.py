@@ -1,0 +1,46 @@
+"""Fast versions of the paper reproductions in validation/ (the full runs live there)."""
+
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from validation_cases import load  # noqa: E402
+
+campaign = load("table1").campaign
+
+
+@pytest.fixture(scope="module")
+def long_branch():
+    return campaign(16, range(1, 5), "3d")
+
+
+@pytest.fixture(scope="module")
+def short_branch():
+    return campaign(6, range(1, 5), "3d")
+
+
+def test_long_branch_dem_reproduces_the_seeds_n0_2_9_and_xi0_1_4_within_5_percent(long_branch):
+    assert long_branch["N0"] == pytest.approx(2.9, rel=0.05)
+    assert long_branch["xi0"] == pytest.approx(1.4, rel=0.05)
+
+
+def test_short_branch_dem_reproduces_the_seeds_n0_4_7_and_xi0_1_1_within_15_percent(short_branch):
+    assert short_branch["N0"] == pytest.approx(4.7, rel=0.15)
+    assert short_branch["xi0"] == pytest.approx(1.1, rel=0.15)
+
+
+def test_short_branches_decay_slower_than_the_theory_because_pulses_overlap(long_branch, short_branch):
+    """The seed's explanation of its Table 1: long chains let trailing pulses separate
+    (N0 close to the theory's 2.88); short ones do not (N0 larger)."""
+    theory = 2.8815
+    assert abs(long_branch["N0"] / theory - 1) < 0.05
+    assert short_branch["N0"] > 1.3 * theory
+
+
+def test_mirror_exits_of_the_dem_networks_are_equal(long_branch):
+    for row in long_branch["rows"]:
+        f = row["amplitude"]
+        assert all(math.isclose(a, b, rel_tol=1e-9) for a, b in zip(f, f[::-1]))
