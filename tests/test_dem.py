@@ -64,6 +64,7 @@ def test_particle_to_contact_force_ratio_of_the_solitary_wave():
         _run_chunk(0, 20, dt, 0.0, pos, vel, 1 / m.mass, m.mass, contacts, walls, st, np.zeros(0, np.int64), 0,
                    None, 0, None, 0)
         delta = m.contact_r[pair] - np.linalg.norm(contacts[4][pair] + pos[m.contact_j[pair]] - pos[m.contact_i[pair]])
+        # (float64 differences suffice here: 40 N overlaps are ~5 um, far above round-off)
         best_contact = max(best_contact, m.contact_k[pair] * max(delta, 0.0) ** 1.5)
         best_particle = max(best_particle, math.sqrt(st.f2[probe]))
     # sampled every 20 steps: both maxima are within (20 dt / pulse duration)^2 ~ 1e-5 of the peak

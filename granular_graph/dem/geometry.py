@@ -79,6 +79,8 @@ class DemModel:
         R_i + R_j, the centre distance below which the pair overlaps.
     contact_sep : ndarray, shape (m, 3)
         Reference separation pos[j] - pos[i].
+    contact_touch : ndarray of bool, shape (m,)
+        Pairs that touch at rest (up to round-off in their positions).
     wall_bead : ndarray of int64, shape (w,)
     wall_normal : ndarray, shape (w, 3)
         Unit normal pointing from the wall into its bead.
@@ -108,6 +110,7 @@ class DemModel:
     contact_k: np.ndarray
     contact_r: np.ndarray
     contact_sep: np.ndarray
+    contact_touch: np.ndarray
     wall_bead: np.ndarray
     wall_normal: np.ndarray
     wall_k: np.ndarray
@@ -130,7 +133,10 @@ class DemModel:
         """(u, vel, contacts, walls) for the kernels, with 3 columns in 3d mode and 2 in 2d mode."""
         dim = 3 if self.mode == "3d" else 2  # 2d: beads never leave the plane
         cols = lambda a: np.ascontiguousarray(a[:, :dim])  # noqa: E731
-        contacts = (self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(self.contact_sep))
+        sep = self.contact_sep
+        c0 = self.contact_r**2 - np.einsum("ij,ij->i", sep, sep)
+        c0[self.contact_touch] = 0.0  # touching pairs: exactly no overlap at rest
+        contacts = (self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(sep), c0)
         walls = (self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap)
         return cols(self.disp), cols(self.vel), contacts, walls
 
@@ -368,7 +374,7 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
             "at the start; move the chains apart (beads must start with zero overlap)"
         )
     # Pairs that touch up to round-off touch exactly: no spurious 1e-18 m overlaps at t = 0.
-    cr = np.where(np.abs(dist - cr) <= _OVERLAP_RTOL * cr, np.minimum(dist, cr), cr)
+    touch = np.abs(dist - cr) <= _OVERLAP_RTOL * cr
     ck = np.array([bead_bead_stiffness(beads[i], beads[j]) for i, j in pairs])
     disp = np.zeros_like(pos)
     for i, (dx, dy) in compress:  # an injected wave's ghosts, pre-compressed onto its profile
@@ -404,6 +410,7 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         contact_k=ck,
         contact_r=cr,
         contact_sep=sep,
+        contact_touch=touch,
         wall_bead=np.array(wb, dtype=np.int64),
         wall_normal=np.array(wn, dtype=float).reshape(-1, 3),
         wall_k=np.array(wk, dtype=float),

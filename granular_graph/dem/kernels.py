@@ -10,9 +10,12 @@ positions of metres, which keeps them exact to ~1e-16 relative whatever the
 network's extent.  Arrays are those of
 :class:`~granular_graph.dem.geometry.DemModel`:
 
-* contacts ``(ci, cj, ck, cr, cs)``: bead pair, stiffness K, R_i + R_j, and the
-  reference separation x0_j - x0_i; the force ``K delta^(3/2)`` with
-  ``delta = R_i + R_j - |cs + u_j - u_i|`` acts only in compression (no tension);
+* contacts ``(ci, cj, ck, cr, cs, c0)``: bead pair, stiffness K, r = R_i + R_j,
+  the reference separation s = x0_j - x0_i and c0 = r^2 - |s|^2 (0 for pairs that
+  touch); the force ``K delta^(3/2)`` with ``delta = r - |s + u_j - u_i|`` acts
+  only in compression (no tension).  delta is evaluated as
+  ``(c0 - q) / (r + d)`` with ``q = e . (2 s + e)``, ``e = u_j - u_i``, which
+  never subtracts two metre-sized numbers;
 * walls ``(wb, wn, wk, w0)``: bead, unit normal into the bead, stiffness and
   reference overlap; ``delta = w0 - n . u``.
 
@@ -42,24 +45,28 @@ _WAITING, _RISING, _DONE = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def _contacts3(u, ci, cj, ck, cr, cs, force, absf, awake):
+def _contacts3(u, ci, cj, ck, cr, cs, c0, force, absf, awake):
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
         if awake[i] == 0 and awake[j] == 0:
             continue  # neither bead has ever moved: the pair still just touches
-        dx = cs[c, 0] + (u[j, 0] - u[i, 0])
-        dy = cs[c, 1] + (u[j, 1] - u[i, 1])
-        dz = cs[c, 2] + (u[j, 2] - u[i, 2])
-        d2 = dx * dx + dy * dy + dz * dz
-        r = cr[c]
-        if d2 < r * r:
-            d = np.sqrt(d2)
-            delta = r - d
+        ex = u[j, 0] - u[i, 0]
+        ey = u[j, 1] - u[i, 1]
+        ez = u[j, 2] - u[i, 2]
+        sx = cs[c, 0]
+        sy = cs[c, 1]
+        sz = cs[c, 2]
+        # d^2 - |s|^2 from the displacements alone: no cancellation of metre-sized terms
+        q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey) + ez * (2.0 * sz + ez)
+        if q < c0[c]:
+            r = cr[c]
+            d = np.sqrt(r * r - c0[c] + q)
+            delta = (c0[c] - q) / (r + d)  # = r - d, exactly as small as it is
             s = ck[c] * delta * np.sqrt(delta) / d
-            fx = s * dx
-            fy = s * dy
-            fz = s * dz
+            fx = s * (sx + ex)
+            fy = s * (sy + ey)
+            fz = s * (sz + ez)
             force[i, 0] -= fx
             force[i, 1] -= fy
             force[i, 2] -= fz
@@ -80,23 +87,25 @@ def _contacts3(u, ci, cj, ck, cr, cs, force, absf, awake):
 
 
 @njit(cache=True, error_model="numpy")
-def _contacts2(u, ci, cj, ck, cr, cs, force, absf, awake):
+def _contacts2(u, ci, cj, ck, cr, cs, c0, force, absf, awake):
     # The same Hertz law for beads confined to the plane (u has two columns).
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
         if awake[i] == 0 and awake[j] == 0:
             continue
-        dx = cs[c, 0] + (u[j, 0] - u[i, 0])
-        dy = cs[c, 1] + (u[j, 1] - u[i, 1])
-        d2 = dx * dx + dy * dy
-        r = cr[c]
-        if d2 < r * r:
-            d = np.sqrt(d2)
-            delta = r - d
+        ex = u[j, 0] - u[i, 0]
+        ey = u[j, 1] - u[i, 1]
+        sx = cs[c, 0]
+        sy = cs[c, 1]
+        q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey)
+        if q < c0[c]:
+            r = cr[c]
+            d = np.sqrt(r * r - c0[c] + q)
+            delta = (c0[c] - q) / (r + d)
             s = ck[c] * delta * np.sqrt(delta) / d
-            fx = s * dx
-            fy = s * dy
+            fx = s * (sx + ex)
+            fy = s * (sy + ey)
             force[i, 0] -= fx
             force[i, 1] -= fy
             force[j, 0] += fx
@@ -149,23 +158,23 @@ def _walls2(u, wb, wn, wk, w0, force, absf, awake):
 
 
 @njit(cache=True, error_model="numpy")
-def forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf):
+def forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf):
     """Net force on every bead (``force``) and the sums of |force components| (``absf``).
 
     ``u`` (displacements) has 3 columns (3d mode) or 2 (2d mode); so do ``cs`` and ``wn``.
     """
     force[:, :] = 0.0
     absf[:, :] = 0.0
-    _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf, np.ones(u.shape[0], np.uint8))
+    _add_forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf, np.ones(u.shape[0], np.uint8))
 
 
 @njit(cache=True, error_model="numpy")
-def _add_forces(u, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf, awake):
+def _add_forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf, awake):
     if u.shape[1] == 3:
-        _contacts3(u, ci, cj, ck, cr, cs, force, absf, awake)
+        _contacts3(u, ci, cj, ck, cr, cs, c0, force, absf, awake)
         _walls3(u, wb, wn, wk, w0, force, absf, awake)
     else:
-        _contacts2(u, ci, cj, ck, cr, cs, force, absf, awake)
+        _contacts2(u, ci, cj, ck, cr, cs, c0, force, absf, awake)
         _walls2(u, wb, wn, wk, w0, force, absf, awake)
 
 
@@ -180,7 +189,7 @@ def particle_force(absf, out):
 
 
 @njit(cache=True, error_model="numpy")
-def energy(u, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0):
+def energy(u, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0):
     """Kinetic energy plus the Hertz potentials (2/5) K delta^(5/2) of contacts and walls."""
     dim = u.shape[1]
     e = 0.0
@@ -192,11 +201,12 @@ def energy(u, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0):
     for c in range(ci.shape[0]):
         i = ci[c]
         j = cj[c]
-        d2 = 0.0
+        q = 0.0
         for a in range(dim):
-            d2 += (cs[c, a] + (u[j, a] - u[i, a])) ** 2
-        delta = cr[c] - np.sqrt(d2)
-        if delta > 0.0:
+            e_a = u[j, a] - u[i, a]
+            q += e_a * (2.0 * cs[c, a] + e_a)
+        if q < c0[c]:
+            delta = (c0[c] - q) / (cr[c] + np.sqrt(cr[c] * cr[c] - c0[c] + q))
             e += 0.4 * ck[c] * delta * delta * np.sqrt(delta)
     for w in range(wb.shape[0]):
         b = wb[w]
@@ -209,7 +219,7 @@ def energy(u, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0):
 
 
 @njit(cache=True, error_model="numpy")
-def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0,
+def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0,
         force, absf, f2, thr2, state, peak2, tpeak, left2, right2, prev2,
         probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, step0,
         awake):
@@ -256,7 +266,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
                 pf[k] += dt * vf[k]
                 ff[k] = 0.0
                 af[k] = 0.0
-            _add_forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf, awake)
+            _add_forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf, awake)
             # ... then the second kick.
             for k in range(nd):
                 vf[k] += hm[k] * ff[k]
@@ -274,7 +284,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
                     for a in range(dim):
                         pos[i, a] = x0[i, a] + c * vel[i, a]
                         vel[i, a] = v0[i, a] + c * force[i, a] * inv_mass[i]
-                forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
+                forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf)
                 wgt = 2.0 if stage < 2 else 1.0
                 for i in range(n):
                     for a in range(dim):
@@ -284,7 +294,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
                 for a in range(dim):
                     pos[i, a] = x0[i, a] + dt / 6.0 * kx[i, a]
                     vel[i, a] = v0[i, a] + dt / 6.0 * kv[i, a]
-            forces(pos, ci, cj, ck, cr, cs, wb, wn, wk, w0, force, absf)
+            forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf)
         # Leading-pulse trackers, written out here: a helper taking the arrays would pay
         # reference counting on every bead and step.  Beads still asleep feel nothing.
         for i in range(n):
@@ -322,6 +332,6 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, w
                 probe_out[k, p] = np.sqrt(f2[probes[p]])
             probe_count[0] = k + 1
         if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
-            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, cs, wb, wn, wk, w0)
+            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0)
             energy_count[0] += 1
     return t

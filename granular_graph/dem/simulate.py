@@ -213,8 +213,8 @@ def discrete_wave_profile(bead: Bead, half_width: int = 8):
 
     k = bead_bead_stiffness(bead, bead)
     ci = np.arange(n - 1, dtype=np.int64)
-    contacts = (ci, ci + 1, np.full(n - 1, k), np.full(n - 1, 2 * r), np.column_stack([np.full(n - 1, 2 * r),
-                                                                                     np.zeros(n - 1)]))
+    contacts = (ci, ci + 1, np.full(n - 1, k), np.full(n - 1, 2 * r),
+                np.column_stack([np.full(n - 1, 2 * r), np.zeros(n - 1)]), np.zeros(n - 1))
     walls = (np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
     dt = float(contact_time(0.5 * m, k, v0)) / 2000.0
 
