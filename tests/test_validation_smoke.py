@@ -44,3 +44,9 @@ def test_mirror_exits_of_the_dem_networks_are_equal(long_branch):
     for row in long_branch["rows"]:
         f = row["amplitude"]
         assert all(math.isclose(a, b, rel_tol=1e-9) for a, b in zip(f, f[::-1]))
+
+
+def test_energy_coefficient_of_the_middle_exit_at_35_degrees_matches_seed_eq_te():
+    te_middle, te_side = load("coefficients_vs_angle").energy_coefficients(35.0, range(1, 5))
+    assert te_middle == pytest.approx(0.5608, rel=0.03)  # 16 cos^4 / (1 + 2 cos^2)^3 at 35 degrees
+    assert te_side == pytest.approx(0.3283, rel=0.08)  # 4 cos^4 / (1 + 2 cos^2)^2
