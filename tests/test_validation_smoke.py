@@ -50,3 +50,20 @@ def test_energy_coefficient_of_the_middle_exit_at_35_degrees_matches_seed_eq_te(
     te_middle, te_side = load("coefficients_vs_angle").energy_coefficients(35.0, range(1, 5))
     assert te_middle == pytest.approx(0.5608, rel=0.03)  # 16 cos^4 / (1 + 2 cos^2)^3 at 35 degrees
     assert te_side == pytest.approx(0.3283, rel=0.08)  # 4 cos^4 / (1 + 2 cos^2)^2
+
+
+def test_static_even_split_is_the_seeds_eq_static():
+    static_middle = load("static_vs_dynamic").static_middle
+    # references computed independently from the seed's factorial forms
+    assert [static_middle(n) for n in range(1, 7)] == [0.5, 0.5, 0.375, 0.375, 0.3125, 0.3125]
+    assert static_middle(40) == pytest.approx(0.1253706876, rel=1e-9)
+
+
+def test_granular_network_mitigates_faster_than_the_static_split():
+    result = load("static_vs_dynamic").run(quick=True)
+    static = {row["levels"]: row["static_middle"] for row in result["theory"]}
+    qp = {row["levels"]: row["quasi_particle_middle"] for row in result["theory"]}
+    assert qp[20] < 0.01 * static[20]  # exponential against a power law
+    for row in result["dem"]:
+        if row["levels"] >= 3:
+            assert row["middle"] < static[row["levels"]]
