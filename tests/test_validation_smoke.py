@@ -67,3 +67,12 @@ def test_granular_network_mitigates_faster_than_the_static_split():
     for row in result["dem"]:
         if row["levels"] >= 3:
             assert row["middle"] < static[row["levels"]]
+
+
+def test_exit_profiles_show_the_leading_pulse_and_its_trailing_train():
+    result = load("exit_profiles").run(quick=True)
+    n2 = result["networks"][1]
+    assert n2["levels"] == 2 and n2["leading_normalised"][1] == 1.0
+    # side / middle of N = 2: the quasi-particle T_C / T_M = 0.526; the DEM within 5 %
+    assert n2["leading_normalised"][0] == pytest.approx(n2["theory_normalised"][0], rel=0.05)
+    assert all(len(train["peaks"]) >= 2 for train in n2["trains"])  # trailing pulses follow
