@@ -115,5 +115,16 @@ def main() -> None:
             print(f"figure written to {path}")
 
 
+def summary(result: dict) -> str:
+    """Markdown table of DEM against theory at every angle."""
+    keys = ("T_S", "T_C", "T_M", "TE_middle", "TE_side")
+    lines = ["| alpha | " + " | ".join(f"{k} DEM / theory" for k in keys) + " |",
+             "|---|" + "---|" * len(keys)]
+    for r in result["rows"]:
+        cells = [f"{r[k]:.4f} / {r[f'{k}_theory']:.4f} ({100 * (r[k] / r[f'{k}_theory'] - 1):+.1f} %)" for k in keys]
+        lines.append(f"| {r['alpha_deg']:.0f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     main()

@@ -91,5 +91,15 @@ def main() -> None:
             print(f"figure written to {path}")
 
 
+def summary(result: dict) -> str:
+    """Markdown: leading amplitudes along r, DEM against the quasi-particle pass."""
+    lines = ["| N | r | DEM F / F*max | quasi-particle | pulses at the exit |", "|---|---|---|---|---|"]
+    for net in result["networks"]:
+        for r, d, t, train in zip(net["r"], net["leading_normalised"], net["theory_normalised"], net["trains"]):
+            if r >= 0:
+                lines.append(f"| {net['levels']} | {r:+.3f} | {d:.3f} | {t:.3f} | {len(train['peaks'])} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     main()

@@ -93,5 +93,21 @@ def main() -> None:
             print(f"figure written to {path}")
 
 
+def summary(result: dict) -> str:
+    """Markdown table: static, quasi-particle and DEM middle/side forces per level."""
+    dem = {row["levels"]: row for row in result["dem"]}
+    lines = ["| N | static middle | static side | quasi-particle middle | quasi-particle side | DEM middle | DEM side |",
+             "|---|---|---|---|---|---|---|"]
+    for row in result["theory"]:
+        n = row["levels"]
+        if n > 8 and n % 4:
+            continue
+        d = dem.get(n)
+        tail = f"{d['middle']:.4f} | {d['side']:.4f}" if d else " | "
+        lines.append(f"| {n} | {row['static_middle']:.4f} | {row['static_side']:.2e} | "
+                     f"{row['quasi_particle_middle']:.3e} | {row['quasi_particle_side']:.2e} | {tail} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     main()

@@ -64,13 +64,10 @@ def main() -> None:
     p.add_argument("--mode", choices=("3d", "2d"), default="3d")
     p.add_argument("--json", metavar="FILE")
     args = p.parse_args()
-    levels = range(1, 5) if args.quick else range(1, 7)
-    out = {"mode": args.mode, "alpha_deg": ALPHA,
-           "theory": {"N0": coef.n0(math.radians(ALPHA)), "xi0": coef.xi0(math.radians(ALPHA))}}
-    for name, beads in (("long", 16), ("short", 6)):
-        out[name] = campaign(beads, levels, args.mode)
+    out = run(args.quick, args.mode)
+    for name in ("long", "short"):
         c = out[name]
-        print(f"\n{name} branches ({beads} beads per chain), N = {levels.start}..{levels.stop - 1}, {args.mode}:")
+        print(f"\n{name} branches ({c['branch_beads']} beads per chain), {args.mode}:")
         for row, mid in zip(c["rows"], c["middle"]):
             amps = " ".join(f"{a:7.3f}" for a in row["amplitude"])
             print(f"  N={row['levels']}: F_middle {mid:7.3f} N | exits {amps} | {row['beads']} beads, "
@@ -86,6 +83,64 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)
+
+
+
+def summary(result: dict) -> str:
+    """Markdown: the Table 1 row of our DEM beside the seed's."""
+    th = result["theory"]
+    lines = ["| | N0 | xi0 | seed N0 | seed xi0 |", "|---|---|---|---|---|",
+             f"| theory (closed form) | {th['N0']:.3f} | {th['xi0']:.3f} | 2.88 | 1.57 (its formula: 1.557) |"]
+    for name in ("long", "short"):
+        c, s = result[name], SEED[name]
+        lines.append(f"| {name}-branch DEM, {result['mode']} ({c['branch_beads']} beads/chain, "
+                     f"N = {c['rows'][0]['levels']}..{c['rows'][-1]['levels']}) | {c['N0']:.3f} "
+                     f"({100 * (c['N0'] / s[0] - 1):+.1f} %) | {c['xi0']:.3f} ({100 * (c['xi0'] / s[1] - 1):+.1f} %) "
+                     f"| {s[0]} | {s[1]} |")
+    lines.append(f"| experiments (seed) | | | {SEED['experiment'][0]} | {SEED['experiment'][1]} |")
+    return "\n".join(lines)
+
+
+def run(quick: bool = False, mode: str = "3d") -> dict:
+    """Both campaigns, as the report needs them."""
+    levels = range(1, 5) if quick else range(1, 7)
+    out = {"mode": mode, "alpha_deg": ALPHA,
+           "theory": {"N0": coef.n0(math.radians(ALPHA)), "xi0": coef.xi0(math.radians(ALPHA))}}
+    for name, beads in (("long", 16), ("short", 6)):
+        out[name] = campaign(beads, levels, mode)
+    return out
+
+
+def figures(result: dict, outdir) -> list:
+    from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for name, style in (("long", "ko"), ("short", "bs")):
+        c = result[name]
+        lv = [row["levels"] for row in c["rows"]]
+        ax1.semilogy(lv, np.array(c["middle"]) / c["F_intercept"], style, label=f"DEM {name} (N0 = {c['N0']:.2f})")
+        for row, mid in zip(c["rows"], c["middle"]):
+            if row["levels"] > 1:
+                y = row["levels"] * np.abs(row["r"])
+                ax2.semilogy(y, np.array(row["amplitude"]) / mid, style, ms=4)
+    n = np.arange(1, 7)
+    ax1.semilogy(n, np.exp(-n / result["theory"]["N0"]), "r-", label=f"theory (N0 = {result['theory']['N0']:.2f})")
+    y = np.linspace(0, 3, 50)
+    ax2.semilogy(y, np.exp(-y / result["theory"]["xi0"]), "r-", label=f"theory (xi0 = {result['theory']['xi0']:.3f})")
+    ax1.set_xlabel("N")
+    ax1.set_ylabel("F_middle / fitted F_i")
+    ax2.set_xlabel("y = N |r|")
+    ax2.set_ylabel("F / F_middle")
+    ax1.legend(fontsize=7)
+    ax2.legend(fontsize=7)
+    path = outdir / "table1.png"
+    fig.savefig(path, dpi=120)
+    return [path]
 
 
 if __name__ == "__main__":
