@@ -76,3 +76,12 @@ def test_exit_profiles_show_the_leading_pulse_and_its_trailing_train():
     # side / middle of N = 2: the quasi-particle T_C / T_M = 0.526; the DEM within 5 %
     assert n2["leading_normalised"][0] == pytest.approx(n2["theory_normalised"][0], rel=0.05)
     assert all(len(train["peaks"]) >= 2 for train in n2["trains"])  # trailing pulses follow
+
+
+def test_fidelity_ladder_errors_shrink_towards_the_reference():
+    result = load("speed_accuracy").run(only=["Y-split"])
+    err = {r["level"]: r["amp_err_max"] for r in result["rows"]}
+    assert err["DEM 3d rk4 fine"] == 0.0  # the reference itself
+    assert err["DEM 3d verlet"] < 1e-3
+    assert err["DEM 2d verlet coarse"] < 0.02
+    assert err["leading pass"] < 0.02 and err["pass + trains"] == err["leading pass"]

@@ -27,6 +27,7 @@ CASES = {
     "coefficients_vs_angle": "Transmission coefficients and T^E against the angle",
     "exit_profiles": "Exit force profiles of the short-branch networks",
     "static_vs_dynamic": "Static even split, quasi-particle theory and DEM",
+    "speed_accuracy": "Speed and accuracy of every model level",
 }
 
 

@@ -116,12 +116,15 @@ def chain_amplitude(result, u, v) -> float:
 
 
 def exit_amplitude(result, node) -> float:
-    """The seed's measure on an exit: its incoming chain, then any extension beads."""
+    """The seed's measure on an exit segment: its incoming chain, the exit bead and any
+    extension beads, less the bead at a free end (whose particle force is only half
+    its one contact force)."""
     (parent,) = result.graph.predecessors(node)
-    idx = list(result.model.chain_beads[parent, node])
-    ext = sorted((lab[2], i) for i, lab in enumerate(result.model.labels) if lab[:2] == ("extension", node))
-    if ext:
-        idx += [result.model.node_bead[node]] + [i for _, i in ext]
+    idx = list(result.model.chain_beads[parent, node]) + [result.model.node_bead[node]]
+    idx += [i for _, i in sorted((lab[2], i) for i, lab in enumerate(result.model.labels)
+                                 if lab[:2] == ("extension", node))]
+    if result.model.settings.get("exit") != "sensor":
+        idx = idx[:-1]
     return segment_amplitude(result.peak_force[np.array(idx, dtype=np.int64)]) if idx else math.nan
 
 

@@ -1,0 +1,191 @@
+"""The fidelity ladder: what every model level costs and how far it is from the reference.
+
+Run:  python validation/speed_accuracy/run.py [--quick] [--figures DIR]
+
+Scenes: the seed's paper network with short (6-bead) and long (16-bead)
+branches, N = 2..6 (``--quick``: 2..4), a Y-split and a corner (35 degrees,
+20-bead chains), all struck at 0.44 m/s.  Levels, cheapest first:
+
+1. ``closed form`` -- the seed's F(N, r) = F_i [T_S T_C^(1/2+r) T_M^(1/2-r)]^N
+   (paper networks only);
+2. ``leading pass`` -- :func:`~granular_graph.propagation.propagate`;
+3. ``pass + trains`` -- the same with trailing trains (leading pulses are the
+   same by design: it costs more and adds the trains);
+4. ``DEM 2d verlet coarse`` -- 2d, 100 steps per contact;
+5. ``DEM 3d verlet`` -- 3d, the default 1000 steps per contact;
+6. ``DEM 3d rk4 fine`` -- 3d, RK4, 2000 steps per contact: the reference.
+
+Errors are relative, per exit, of the leading amplitude (the seed's measure,
+exits extended by 5 beads) and of its arrival time (from the leading peak at
+the source bead); a level's wall time is summed over the scenes.  The
+short-branch rows show how the analytic error grows as chains get shorter:
+pulses overlap at merges.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from granular_graph import coefficients as coef
+from granular_graph.compare import cross_validate
+from granular_graph.dem import simulate
+from granular_graph.propagation import propagate
+from granular_graph.topologies import corner, paper_network, y_split
+
+LEVELS = ("closed form", "leading pass", "pass + trains", "DEM 2d verlet coarse", "DEM 3d verlet", "DEM 3d rk4 fine")
+DEM_LEVELS = {
+    "DEM 2d verlet coarse": {"mode": "2d", "integrator": "verlet", "safety": 100.0},
+    "DEM 3d verlet": {"mode": "3d", "integrator": "verlet"},
+    "DEM 3d rk4 fine": {"mode": "3d", "integrator": "rk4", "safety": 2000.0},
+}
+ALPHA = 35.0
+
+
+def scenes(quick: bool):
+    levels = range(2, 5) if quick else range(2, 7)
+    out = [(f"short N={n}", paper_network(n, alpha_deg=ALPHA, branch_beads=6)) for n in levels]
+    out += [(f"long N={n}", paper_network(n, alpha_deg=ALPHA, branch_beads=16)) for n in levels]
+    out += [("Y-split", y_split(ALPHA, 20, 20)), ("corner", corner(ALPHA, 20, 20))]
+    return out
+
+
+def closed_form(G, f_i):
+    """The seed's F(N, r) at every exit of a paper network, None elsewhere."""
+    name = G.graph.get("name", "")
+    if not name.startswith("paper_network"):
+        return None
+    n = sum(1 for _, k in G.nodes(data="kind") if k == "exit") - 1
+    a = math.radians(ALPHA)
+    return {e: f_i * math.exp(n * (coef.log_split(a) + (0.5 + abs(d["r"])) * coef.log_corner(a)
+                                   + (0.5 - abs(d["r"])) * coef.log_recombine(a)))
+            for e, d in G.nodes(data=True) if d["kind"] == "exit"}
+
+
+def timed(fn, repeat=1):
+    t = time.perf_counter()
+    for _ in range(repeat):
+        value = fn()
+    return value, (time.perf_counter() - t) / repeat
+
+
+def run(quick: bool = False, only=None) -> dict:
+    """The ladder on every scene (``only``: a list of scene labels)."""
+    simulate(corner(ALPHA, 5, 5), integrator="rk4")  # compile outside the timings
+    simulate(corner(ALPHA, 5, 5), mode="2d")
+    rows = []
+    for label, G in scenes(quick):
+        if only is not None and label not in only:
+            continue
+        dem = {}
+        for level, options in DEM_LEVELS.items():
+            dem[level], _ = timed(lambda: simulate(G, exit="extend", extension_beads=5, **options))
+        ref = cross_validate(G, dem=dem["DEM 3d rk4 fine"])
+        t0 = ref.dem.source_time()
+        ref_amp = {r["node"]: r["amplitude_dem"] for r in ref.exits}
+        ref_time = {r["node"]: r["time_dem"] for r in ref.exits}
+        f_i = ref.analytic.incident[next(iter(ref.analytic.incident))][0]
+        results = {}
+        cf, t_cf = timed(lambda: closed_form(G, f_i), 200)
+        if cf is not None:
+            results["closed form"] = ({str(k): v for k, v in cf.items()}, None, t_cf)
+        lead, t_lead = timed(lambda: propagate(G), 50)
+        results["leading pass"] = ({str(r.node): r.amplitude for r in lead.exits},
+                                   {str(r.node): r.time for r in lead.exits}, t_lead)
+        trains, t_trains = timed(lambda: propagate(G, leading_only=False), 20)
+        results["pass + trains"] = ({str(r.node): r.amplitude for r in trains.exits},
+                                    {str(r.node): r.time for r in trains.exits}, t_trains)
+        for level in DEM_LEVELS:
+            cv = cross_validate(G, dem=dem[level])
+            results[level] = ({r["node"]: r["amplitude_dem"] for r in cv.exits},
+                              {r["node"]: r["time_dem"] for r in cv.exits}, dem[level].wall_time_s)
+        for level, (amps, times, wall) in results.items():
+            amp_err = [abs(amps[e] / ref_amp[e] - 1) for e in ref_amp]
+            time_err = [abs(times[e] / ref_time[e] - 1) for e in ref_time] if times else []
+            rows.append({"scene": label, "level": level, "wall_s": wall, "amp_err_max": max(amp_err),
+                         "amp_err_median": float(np.median(amp_err)),
+                         "time_err_max": max(time_err) if time_err else math.nan})
+    return {"rows": rows, "t0_note": "DEM times count from the leading peak at the source bead"}
+
+
+def aggregate(result: dict) -> list[dict]:
+    out = []
+    for level in LEVELS:
+        rows = [r for r in result["rows"] if r["level"] == level]
+        if not rows:
+            continue
+        out.append({"level": level, "wall_s": sum(r["wall_s"] for r in rows), "scenes": len(rows),
+                    "amp_err_max": max(r["amp_err_max"] for r in rows),
+                    "amp_err_median": float(np.median([r["amp_err_median"] for r in rows])),
+                    "time_err_max": max((r["time_err_max"] for r in rows if math.isfinite(r["time_err_max"])),
+                                        default=math.nan)})
+    return out
+
+
+def summary(result: dict) -> str:
+    lines = ["| level | scenes | wall time (s, all scenes) | amplitude error: median / max | arrival time error: max |",
+             "|---|---|---|---|---|"]
+    for a in aggregate(result):
+        lines.append(f"| {a['level']} | {a['scenes']} | {a['wall_s']:.3g} | {100 * a['amp_err_median']:.3g} % / "
+                     f"{100 * a['amp_err_max']:.3g} % | {100 * a['time_err_max']:.3g} % |")
+    lines += ["", "Per scene, leading pass against the reference (max over exits):", "",
+              "| scene | amplitude error | time error |", "|---|---|---|"]
+    for r in result["rows"]:
+        if r["level"] == "leading pass":
+            lines.append(f"| {r['scene']} | {100 * r['amp_err_max']:.1f} % | {100 * r['time_err_max']:.2f} % |")
+    lines += ["", GUIDE]
+    return "\n".join(lines)
+
+
+GUIDE = """Which level to use when:
+
+- **Screening thousands of designs, long chains (>= 16 beads per segment)**: the leading
+  pass (or its closed form); microseconds to a millisecond per design, a few percent from
+  the DEM on long branches (corners lose a few percent more in the DEM than in the theory).
+- **Short chains (<= 6 beads)**: pulses overlap at merges and the analytic levels
+  underestimate inner exits by up to ~20-40 %; run a DEM.
+- **Trailing trains**: the pass with trains for *when* later pulses arrive; it does not
+  change the leading pulse.
+- **A few candidate designs**: DEM 2d with a coarse step is within a few 0.1 % of the 3d
+  reference at a fraction of its cost; DEM 3d Verlet at the default step is the everyday
+  reference; RK4 at a fine step when you need the last digits."""
+
+
+def figures(result: dict, outdir: Path) -> list[Path]:
+    from matplotlib.figure import Figure
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    fig = Figure(figsize=(5.5, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    for a in aggregate(result):
+        if a["level"] == "DEM 3d rk4 fine":
+            continue
+        ax.loglog(a["wall_s"], max(a["amp_err_max"], 1e-6), "o")
+        ax.annotate(a["level"], (a["wall_s"], max(a["amp_err_max"], 1e-6)), fontsize=7, xytext=(4, 4),
+                    textcoords="offset points")
+    ax.set_xlabel("wall time over all scenes (s)")
+    ax.set_ylabel("max relative amplitude error vs DEM 3d RK4 fine")
+    ax.set_title("speed / accuracy (Pareto)")
+    path = outdir / "speed_accuracy.png"
+    fig.savefig(path, dpi=120)
+    return [path]
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--figures", metavar="DIR")
+    args = p.parse_args()
+    result = run(args.quick)
+    print(summary(result))
+    if args.figures:
+        for path in figures(result, Path(args.figures)):
+            print(f"figure written to {path}")
+
+
+if __name__ == "__main__":
+    main()
