@@ -143,16 +143,20 @@ def summary(result: dict) -> str:
 
 GUIDE = """Which level to use when:
 
-- **Screening thousands of designs, long chains (>= 16 beads per segment)**: the leading
-  pass (or its closed form); microseconds to a millisecond per design, a few percent from
-  the DEM on long branches (corners lose a few percent more in the DEM than in the theory).
-- **Short chains (<= 6 beads)**: pulses overlap at merges and the analytic levels
-  underestimate inner exits by up to ~20-40 %; run a DEM.
-- **Trailing trains**: the pass with trains for *when* later pulses arrive; it does not
+- **Screening thousands of designs**: the leading pass (or its closed form), microseconds
+  to a millisecond a design.  Against the DEM it is within ~1 % on a split, ~4 % through a
+  corner (the DEM's corner bead, backed by a soft wall, transmits less than T_C), and the
+  error compounds with the corners on a path: up to ~20 % at the side exits of a
+  long-branch N = 6 network, less in the middle.  Rank designs with it; do not quote its
+  side-exit amplitudes to better than that.
+- **Short chains (6 beads)**: trailing pulses catch up with leading ones at merges and add
+  to them; the analytic levels then underestimate inner exits by up to ~35 % at N = 6.
+  Run a DEM.
+- **Trailing trains**: the pass with trains tells *when* later pulses arrive; it does not
   change the leading pulse.
-- **A few candidate designs**: DEM 2d with a coarse step is within a few 0.1 % of the 3d
-  reference at a fraction of its cost; DEM 3d Verlet at the default step is the everyday
-  reference; RK4 at a fine step when you need the last digits."""
+- **A few candidate designs**: the DEM in 2d with a coarse step (100 steps per contact) is
+  within ~2 % of the 3d reference at 1/150 of its cost; 3d Verlet at the default step is
+  within 1e-6 of it at 1/12 of the cost; RK4 at a fine step when you need the last digits."""
 
 
 def figures(result: dict, outdir: Path) -> list[Path]:
