@@ -226,7 +226,8 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
     """Advance ``n_steps`` steps from time ``t0``; returns the new time.
 
     ``force``/``absf`` must hold the forces at ``pos`` on entry (they do on
-    exit); ``f2`` receives the squared particle forces.  Probe particle forces
+    exit); ``f2`` receives the squared particle forces of the beads whose
+    leading pulse is still being tracked.  Probe particle forces
     are written every ``probe_stride`` steps and the total energy every
     ``energy_stride`` steps (global step counter ``step0`` + k), into
     preallocated outputs at the rows given by ``probe_count[0]`` /
@@ -298,14 +299,14 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
         # Leading-pulse trackers, written out here: a helper taking the arrays would pay
         # reference counting on every bead and step.  Beads still asleep feel nothing.
         for i in range(n):
-            if awake[i] == 0:
-                continue
+            s = state[i]
+            if awake[i] == 0 or s == _DONE:
+                continue  # asleep, or its leading pulse is recorded
             x = 0.0
             for a in range(dim):
                 x += absf[i, a] * absf[i, a]
             x *= 0.25
             f2[i] = x
-            s = state[i]
             if s == _WAITING:
                 if x > thr2[i]:
                     state[i] = _RISING
@@ -329,7 +330,10 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
         if probe_stride > 0 and g % probe_stride == 0 and probe_count[0] < probe_out.shape[0]:
             k = probe_count[0]
             for p in range(probes.shape[0]):
-                probe_out[k, p] = np.sqrt(f2[probes[p]])
+                q = 0.0
+                for a in range(dim):
+                    q += absf[probes[p], a] * absf[probes[p], a]
+                probe_out[k, p] = 0.5 * np.sqrt(q)
             probe_count[0] = k + 1
         if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
             energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0)
