@@ -10,7 +10,10 @@ paper network, N = 4, alpha = 35 degrees, with the DEM alongside.
 [--dt S] [--striker-velocity V | --amplitude F] [--source striker|inject]
 [--exit free|sensor|extend] [--json] [--out FILE.nc]`` simulates a scene bead
 by bead; ``granular-graph compare SCENE.toml [same options]`` prints the
-analytic pass next to the DEM, exit by exit.  With ``--json`` one JSON object goes to
+analytic pass next to the DEM, exit by exit.  ``granular-graph derive
+[SCENE.toml] [--json] [--latex]`` prints the derived coefficients and network
+laws and, with a scene, the closed form of every exit and its interval of
+validity (:mod:`granular_graph.symbolic.report`).  With ``--json`` one JSON object goes to
 stdout.  Every user error (unknown option, bad file, invalid scene) prints one
 line ``granular-graph: error: ...`` on stderr and exits with code 2.
 """
@@ -63,7 +66,29 @@ def _parser() -> argparse.ArgumentParser:
     excitation(de)
     de.add_argument("--no-dem", action="store_true", help="skip the DEM column")
     _add_dem_parsers(sub)
+    _add_derive(sub)
     return p
+
+
+def _add_derive(sub) -> None:
+    """The ``derive`` subcommand (symbolic; sympy is imported only when it runs)."""
+    q = sub.add_parser("derive", help="derived coefficients, network laws, and a closed form per exit of a scene")
+    q.add_argument("scene", nargs="?", metavar="SCENE.toml", help="a scene: add its per-exit forms")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.add_argument("--latex", action="store_true", help="formulas in LaTeX (in JSON: an extra 'latex' section)")
+
+
+def _run_derive(args) -> int:
+    from .symbolic.report import derive_report, format_report
+
+    G = load_scene(args.scene) if args.scene else None
+    doc = derive_report(G, latex=args.latex)
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2, default=_json_default)
+        sys.stdout.write("\n")
+    else:
+        print(format_report(doc, latex=args.latex))
+    return 0
 
 
 def _dem_options(q, *, out: bool):
@@ -174,6 +199,8 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
 
 
 def _run(args) -> int:
+    if args.command == "derive":
+        return _run_derive(args)
     if args.command in ("dem", "compare"):
         return _run_dem(args)
     if args.command == "demo":

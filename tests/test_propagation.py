@@ -7,12 +7,13 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from granular_graph import coefficients as coef
 from granular_graph.errors import ExcitationError, GranularGraphError, UnsupportedJunctionError
 from granular_graph.materials import DEFAULT_BEAD
+from granular_graph.network import validate
 from granular_graph.propagation import compile_scene, propagate
 from granular_graph.solitary import log_wave_speed, striker_amplitude, wave_speed
 from granular_graph.topologies import chain, corner, paper_network, y_merge, y_split
@@ -174,13 +175,194 @@ def test_unequal_amplitudes_beyond_the_tolerance_fall_back():
     assert propagate(G, amplitude_rtol=1e-2).exit("exit").path["M"] == 1
 
 
-def test_asymmetric_split_is_refused_naming_the_node():
-    G = y_split(35.0)
-    x, y = G.nodes["split"]["pos"]
-    a = math.radians(50.0)
-    G.nodes["exit.upper"]["pos"] = (x + 11 * D * math.cos(a), y + 11 * D * math.sin(a))
-    with pytest.raises(UnsupportedJunctionError, match=r"split 'split' has 2 branches at 50, 35 degrees"):
-        propagate(G)
+# --- general junctions: asymmetric, k-way, mixed beads ----------------------------------------
+
+
+def collision_velocity_ratios(angles, mass_ratios):
+    """V_j/V_i of a split solved directly from the collision equations (independent of coefficients.py).
+
+    The incident (mass 1, velocity (1, 0)) is free in the plane; branch j's quasi-particle is pushed along
+    n_j with impulse J_j; restitution 1 at every contact: V_j - U.n_j = n_j.x.
+    """
+    n = np.array([[math.cos(t), math.sin(t)] for t in angles])
+    a = np.diag(1.0 / np.asarray(mass_ratios)) + n @ n.T
+    return np.linalg.solve(a, 2.0 * n[:, 0]) / np.asarray(mass_ratios)
+
+
+def star(kind, angles, *, n_beads=10, bead=None, beads=None, junction_bead=None, far_beads=None, amplitude=None):
+    """A split (one source, exits at ``angles``) or a merge (sources at ``angles``, one exit), exact geometry.
+
+    ``bead`` / ``beads``: bead of the chains at ``angles``, one for all or one each (default the
+    junction's); ``far_beads``: per-chain n_beads.
+    """
+    jb = junction_bead or DEFAULT_BEAD
+    G = nx.DiGraph(bead=jb)
+    G.add_node("j", kind=kind, pos=(0.0, 0.0))
+    sign = 1.0 if kind == "split" else -1.0
+    far = far_beads or [n_beads] * len(angles)
+    for q, (t, nb) in enumerate(zip(angles, far)):
+        b = beads[q] if beads is not None else (bead or jb)
+        length = jb.radius * 2 + nb * b.diameter if nb else 2 * jb.radius
+        pos = (sign * length * math.cos(t), sign * length * math.sin(t) * (1 if kind == "split" else -1))
+        name = f"x{q}"
+        if kind == "split":
+            G.add_node(name, kind="exit", pos=pos)
+            G.add_edge("j", name, n_beads=nb, bead=b)
+        else:
+            G.add_node(name, kind="source", pos=pos, **({} if amplitude is None else {"amplitude": amplitude}))
+            G.add_edge(name, "j", n_beads=nb, bead=b)
+    end = (11 * jb.diameter, 0.0)
+    if kind == "split":
+        G.add_node("s", kind="source", pos=(-end[0], 0.0))
+        G.add_edge("s", "j", n_beads=10)
+    else:
+        G.add_node("e", kind="exit", pos=end)
+        G.add_edge("j", "e", n_beads=10)
+    return G
+
+
+@pytest.mark.parametrize("angles_deg", [(50.0, -35.0), (35.0, -35.0), (70.0, -10.0), (60.0, 0.0, -60.0),
+                                        (80.0, 15.0, -50.0)])
+def test_asymmetric_and_k_way_splits_transmit_the_collision_solution(angles_deg):
+    angles = [math.radians(a) for a in angles_deg]
+    res = propagate(star("split", angles), amplitude=48.7)
+    expected = collision_velocity_ratios(angles, [1.0] * len(angles)) ** 1.2
+    for q in range(len(angles)):
+        row = res.exit(f"x{q}")
+        assert row.amplitude == pytest.approx(48.7 * expected[q], rel=1e-13)
+        assert row.path == {"S": 1, "C": 0, "M": 0}
+
+
+def test_symmetric_two_way_split_still_gives_the_seeds_t_s():
+    a = math.radians(35.0)
+    res = propagate(star("split", [a, -a]), amplitude=1.0)
+    assert res.exit("x0").log_amplitude == res.exit("x1").log_amplitude  # bit-identical mirror branches
+    assert res.exit("x0").amplitude == pytest.approx(0.6512753888, rel=1e-10)  # mpmath, seed Eq. Ts
+
+
+def test_split_with_a_branch_the_collision_cannot_push_is_refused_naming_it():
+    with pytest.raises(UnsupportedJunctionError, match=r"split 'j': branch 'j' -> 'x0' at 89 degrees would "
+                                                       r"receive no impulse"):
+        propagate(star("split", [math.radians(89.0), math.radians(29.0)]))
+
+
+def test_corner_into_a_chain_of_other_beads_follows_the_elastic_collision_and_v_eff_of_each_bead():
+    from granular_graph.materials import Bead, Material
+    from granular_graph.solitary import amplitude_from_effective_velocity, effective_mass, effective_velocity
+
+    glass = Bead(Material("glass", density=2500.0, youngs_modulus=63e9, poisson_ratio=0.2), 0.006)
+    a = math.radians(40.0)
+    G = nx.DiGraph(bead=DEFAULT_BEAD)
+    G.add_node("s", kind="source", pos=(-11 * D, 0.0))
+    G.add_node("c", kind="corner", pos=(0.0, 0.0))
+    length = D + 10 * glass.diameter
+    G.add_node("e", kind="exit", pos=(length * math.cos(a), length * math.sin(a)))
+    G.add_edge("s", "c", n_beads=10)
+    G.add_edge("c", "e", n_beads=10, bead=glass)
+    row = propagate(G, amplitude=48.7).exit("e")
+    # Textbook elastic collision of two free hard spheres along the line of centres.
+    m_i, m_t = effective_mass(DEFAULT_BEAD), effective_mass(glass)
+    v_t = 2.0 * m_i / (m_i + m_t) * math.cos(a) * effective_velocity(DEFAULT_BEAD, 48.7)
+    assert row.amplitude == pytest.approx(amplitude_from_effective_velocity(glass, v_t), rel=1e-12)
+    # and it arrives at the glass chain's speed
+    from granular_graph.solitary import wave_speed
+
+    t = 11 * D / wave_speed(DEFAULT_BEAD, 48.7) + length / wave_speed(glass, row.amplitude)
+    assert row.time == pytest.approx(t, rel=1e-12)
+
+
+def test_split_into_branches_of_different_beads_follows_the_collision_of_their_quasi_particles():
+    from granular_graph.materials import Bead, Material
+    from granular_graph.solitary import amplitude_from_effective_velocity, effective_velocity
+
+    glass = Bead(Material("glass", density=2500.0, youngs_modulus=63e9, poisson_ratio=0.2), 0.006)
+    angles = [math.radians(40.0), math.radians(-35.0)]
+    res = propagate(star("split", angles, beads=[glass, DEFAULT_BEAD]), amplitude=48.7)
+    v = collision_velocity_ratios(angles, [glass.mass / DEFAULT_BEAD.mass, 1.0]) * effective_velocity(DEFAULT_BEAD, 48.7)
+    assert res.exit("x0").amplitude == pytest.approx(amplitude_from_effective_velocity(glass, v[0]), rel=1e-12)
+    assert res.exit("x1").amplitude == pytest.approx(amplitude_from_effective_velocity(DEFAULT_BEAD, v[1]), rel=1e-12)
+
+
+@st.composite
+def asymmetric_trees(draw, max_depth=3):
+    """A source, then splits of 2 or 3 branches at independent bends (on both sides) and corners."""
+    G = nx.DiGraph(bead=DEFAULT_BEAD)
+    G.add_node("n0", kind="source", pos=(0.0, 0.0))
+    count = [0]
+
+    def grow(u, heading, depth):
+        count[0] += 1
+        v = f"n{count[0]}"
+        x, y = G.nodes[u]["pos"]
+        nb = draw(st.integers(1, 20))
+        G.add_node(v, pos=(x + (nb + 1) * D * math.cos(heading), y + (nb + 1) * D * math.sin(heading)))
+        G.add_edge(u, v, n_beads=nb)
+        choice = "exit" if depth >= max_depth else draw(st.sampled_from(["exit", "corner", "split2", "split3"]))
+        G.nodes[v]["kind"] = "split" if choice.startswith("split") else choice
+        if choice == "corner":
+            grow(v, heading + math.radians(draw(st.floats(5.0, 85.0))) * draw(st.sampled_from([-1, 1])), depth + 1)
+        elif choice == "split2":
+            up, down = draw(st.floats(5.0, 85.0)), draw(st.floats(5.0, 85.0))
+            assume(up + down >= 61.0)  # the first beads' clearance
+            grow(v, heading + math.radians(up), depth + 1)
+            grow(v, heading - math.radians(down), depth + 1)
+        elif choice == "split3":
+            up, down = draw(st.floats(61.0, 85.0)), draw(st.floats(61.0, 85.0))
+            for bend in (up, 0.0, -down):
+                grow(v, heading + math.radians(bend), depth + 1)
+
+    grow("n0", 0.0, 0)
+    return validate(G)
+
+
+@PROPERTY
+@given(asymmetric_trees())
+def test_an_asymmetric_tree_transmits_the_product_of_its_collision_solutions(G):
+    res = propagate(G, amplitude=1.0)
+    for row in res.exits:
+        path = nx.shortest_path(G, "n0", row.node)
+        expected = 0.0
+        for a, n, b in zip(path, path[1:], path[2:]):
+            vin = np.subtract(G.nodes[n]["pos"], G.nodes[a]["pos"])
+            outs = list(G.successors(n))
+            bends = [math.atan2(vin[0] * w[1] - vin[1] * w[0], vin @ w)
+                     for w in (np.subtract(G.nodes[s]["pos"], G.nodes[n]["pos"]) for s in outs)]
+            expected += 1.2 * math.log(collision_velocity_ratios(bends, [1.0] * len(outs))[outs.index(b)])
+        assert row.log_amplitude == pytest.approx(expected, rel=1e-11, abs=1e-12)
+
+
+def test_mixed_material_split_of_one_bead_kind_limit_is_the_seeds_split():
+    from granular_graph.materials import Bead
+
+    # The same material and size given as another Bead object: one bead kind, T_S exactly.
+    twin = Bead(DEFAULT_BEAD.material, DEFAULT_BEAD.diameter)
+    a = math.radians(35.0)
+    res = propagate(star("split", [a, -a], bead=twin), amplitude=1.0)
+    assert res.exit("x0").log_amplitude == pytest.approx(coef.log_split(a), rel=1e-14)
+
+
+@pytest.mark.parametrize("angles_deg", [(35.0, -35.0), (50.0, -30.0), (60.0, 0.0, -60.0), (75.0, 5.0, -55.0)])
+def test_equal_simultaneous_pulses_recombine_with_the_k_way_merge_coefficient(angles_deg):
+    angles = [math.radians(a) for a in angles_deg]
+    res = propagate(star("merge", angles), amplitude=20.0)
+    row = res.exit("e")
+    c = np.cos(angles)
+    # Momentum along the outgoing chain and energy, solved by hand: V_t/V = 2 sum c / (1 + sum c^2).
+    assert row.amplitude == pytest.approx(20.0 * (2 * c.sum() / (1 + (c**2).sum())) ** 1.2, rel=1e-13)
+    assert row.path == {"S": 0, "C": 0, "M": 1}
+    assert set(res.merges["j"]) == {(f"x{q}", "j") for q in range(len(angles))}
+
+
+def test_only_the_coincident_chains_recombine_and_the_late_one_falls_back():
+    angles = [math.radians(a) for a in (60.0, 0.0, -60.0)]
+    G = star("merge", angles, amplitude=20.0)
+    G.nodes["x1"]["time"] = 1e-3
+    res = propagate(G, leading_only=False)
+    first, late = res.chains["j", "e"]
+    c = math.cos(angles[0])
+    assert first.amplitude == pytest.approx(20.0 * (4 * c / (1 + 2 * c * c)) ** 1.2, rel=1e-13)  # T_M(60)
+    assert late.amplitude == pytest.approx(20.0, rel=1e-13)  # the straight chain: a corner of bend 0
+    assert res.merges["j"] == (("x0", "j"), ("x2", "j"))
 
 
 def test_trailing_trains_are_pruned_and_counted():
