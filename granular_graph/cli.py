@@ -67,6 +67,10 @@ def _parser() -> argparse.ArgumentParser:
     de.add_argument("--no-dem", action="store_true", help="skip the DEM column")
     _add_dem_parsers(sub)
     _add_derive(sub)
+    va = sub.add_parser("validate", help="rerun the paper reproductions and regenerate docs/validation.md")
+    va.add_argument("--quick", action="store_true", help="reduced sizes (minutes, every case)")
+    va.add_argument("--case", action="append", metavar="NAME", help="only this case (repeatable)")
+    va.add_argument("--docs", metavar="DIR", help="where validation.md and figures/ go (default: docs/)")
     return p
 
 
@@ -198,7 +202,27 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
     return "\n".join(lines)
 
 
+def _run_validate(args) -> int:
+    import importlib.util
+
+    script = Path(__file__).resolve().parents[1] / "validation" / "report.py"
+    if not script.exists():
+        raise _UsageError("validate needs a source checkout: validation/report.py is not next to the package")
+    spec = importlib.util.spec_from_file_location("granular_graph_validation_report", script)
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    cases = args.case or list(report.CASES)
+    for case in cases:
+        if case not in report.CASES:
+            raise _UsageError(f"--case {case}: unknown case; valid: {', '.join(report.CASES)}")
+    out = report.build(args.quick, cases, Path(args.docs) if args.docs else report.DOCS)
+    print(f"report written to {out}")
+    return 0
+
+
 def _run(args) -> int:
+    if args.command == "validate":
+        return _run_validate(args)
     if args.command == "derive":
         return _run_derive(args)
     if args.command in ("dem", "compare"):

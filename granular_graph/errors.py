@@ -78,4 +78,5 @@ class SceneError(GranularGraphError):
 
 
 class UnsupportedJunctionError(GranularGraphError):
-    """A junction the seed's coefficients do not cover (asymmetric, k-way, mixed beads)."""
+    """A junction the quasi-particle collision cannot model (a split branch that would
+    receive no impulse)."""

@@ -150,3 +150,16 @@ def test_demo_adds_the_dem_column(capsys):
 def test_dem_user_errors_print_one_line_and_exit_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == "" and err.count("\n") == 1 and message in err
+
+
+def test_validate_regenerates_a_report_section_with_its_figure(capsys, tmp_path):
+    code, out, _ = run(capsys, "validate", "--quick", "--case", "exit_profiles", "--docs", str(tmp_path))
+    assert code == 0 and "report written to" in out
+    text = (tmp_path / "validation.md").read_text()
+    assert "## Exit force profiles of the short-branch networks" in text and "| N | r |" in text
+    assert (tmp_path / "figures" / "exit_profiles.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_validate_refuses_an_unknown_case(capsys):
+    code, _, err = run(capsys, "validate", "--case", "table9")
+    assert code == 2 and "--case table9: unknown case; valid: table1" in err
