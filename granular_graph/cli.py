@@ -285,6 +285,9 @@ def main(argv: list[str] | None = None) -> int:
     except (_UsageError, GranularGraphError) as exc:
         print(f"{PROG}: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader (e.g. `| head`) closed the pipe: stop quietly
+        sys.stdout = None
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
