@@ -85,3 +85,12 @@ def test_fidelity_ladder_errors_shrink_towards_the_reference():
     assert err["DEM 3d verlet"] < 1e-3
     assert err["DEM 2d verlet coarse"] < 0.02
     assert err["leading pass"] < 0.02 and err["pass + trains"] == err["leading pass"]
+
+
+def test_general_junctions_agree_with_the_dem():
+    """The asymmetric split and the steel -> aluminium corner of the ladder, leading pass
+    against the DEM reference (measured: 0.5 % and 5.2 %)."""
+    result = load("speed_accuracy").run(only=["asymmetric split", "mixed-material corner"])
+    err = {(r["scene"], r["level"]): r["amp_err_max"] for r in result["rows"]}
+    assert err["asymmetric split", "leading pass"] < 0.02
+    assert err["mixed-material corner", "leading pass"] < 0.08

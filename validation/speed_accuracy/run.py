@@ -4,7 +4,8 @@ Run:  python validation/speed_accuracy/run.py [--quick] [--figures DIR]
 
 Scenes: the seed's paper network with short (6-bead) and long (16-bead)
 branches, N = 2..6 (``--quick``: 2..4), a Y-split and a corner (35 degrees,
-20-bead chains), all struck at 0.44 m/s.  Levels, cheapest first:
+20-bead chains), an asymmetric split (+50 / -30 degrees) and a steel chain
+turning by 20 degrees into an aluminium one, all struck at 0.44 m/s.  Levels, cheapest first:
 
 1. ``closed form`` -- the seed's F(N, r) = F_i [T_S T_C^(1/2+r) T_M^(1/2-r)]^N
    (paper networks only);
@@ -29,11 +30,14 @@ import math
 import time
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from granular_graph import coefficients as coef
 from granular_graph.compare import cross_validate
 from granular_graph.dem import simulate
+from granular_graph.materials import DEFAULT_BEAD, Bead, Material
+from granular_graph.network import validate
 from granular_graph.propagation import propagate
 from granular_graph.topologies import corner, paper_network, y_split
 
@@ -46,11 +50,43 @@ DEM_LEVELS = {
 ALPHA = 35.0
 
 
+ALUMINIUM = Material("aluminium", density=2700.0, youngs_modulus=70e9, poisson_ratio=0.33,
+                     source="handbook values for aluminium alloys, for a mixed-material scene")
+
+
+def asymmetric_split(up_deg=50.0, down_deg=30.0, n=20) -> nx.DiGraph:
+    """Source -> split with branches at +up and -down degrees (an asymmetric junction)."""
+    d = DEFAULT_BEAD.diameter
+    G = nx.DiGraph(bead=DEFAULT_BEAD, name=f"asymmetric split +{up_deg}/-{down_deg}")
+    G.add_node("source", kind="source", pos=(0.0, 0.0))
+    G.add_node("split", kind="split", pos=((n + 1) * d, 0.0))
+    G.add_edge("source", "split", n_beads=n)
+    for name, a in (("exit.upper", math.radians(up_deg)), ("exit.lower", -math.radians(down_deg))):
+        G.add_node(name, kind="exit", pos=((n + 1) * d * (1 + math.cos(a)), (n + 1) * d * math.sin(a)))
+        G.add_edge("split", name, n_beads=n)
+    return validate(G)
+
+
+def mixed_corner(bend_deg=20.0, n=20) -> nx.DiGraph:
+    """A steel chain turning by ``bend_deg`` into a chain of aluminium beads of the same size."""
+    d = DEFAULT_BEAD.diameter
+    a = math.radians(bend_deg)
+    G = nx.DiGraph(bead=DEFAULT_BEAD, name=f"steel -> aluminium corner {bend_deg}")
+    G.add_node("source", kind="source", pos=(0.0, 0.0))
+    G.add_node("corner", kind="corner", pos=((n + 1) * d, 0.0))
+    G.add_node("exit", kind="exit", pos=((n + 1) * d * (1 + math.cos(a)), (n + 1) * d * math.sin(a)),
+               bead=Bead(ALUMINIUM, d))
+    G.add_edge("source", "corner", n_beads=n)
+    G.add_edge("corner", "exit", n_beads=n, bead=Bead(ALUMINIUM, d))
+    return validate(G)
+
+
 def scenes(quick: bool):
     levels = range(2, 5) if quick else range(2, 7)
     out = [(f"short N={n}", paper_network(n, alpha_deg=ALPHA, branch_beads=6)) for n in levels]
     out += [(f"long N={n}", paper_network(n, alpha_deg=ALPHA, branch_beads=16)) for n in levels]
-    out += [("Y-split", y_split(ALPHA, 20, 20)), ("corner", corner(ALPHA, 20, 20))]
+    out += [("Y-split", y_split(ALPHA, 20, 20)), ("corner", corner(ALPHA, 20, 20)),
+            ("asymmetric split", asymmetric_split()), ("mixed-material corner", mixed_corner())]
     return out
 
 
@@ -165,12 +201,12 @@ def figures(result: dict, outdir: Path) -> list[Path]:
     outdir.mkdir(parents=True, exist_ok=True)
     fig = Figure(figsize=(5.5, 4.2), layout="constrained")
     ax = fig.add_subplot()
-    for a in aggregate(result):
+    for k, a in enumerate(aggregate(result)):
         if a["level"] == "DEM 3d rk4 fine":
             continue
         ax.loglog(a["wall_s"], max(a["amp_err_max"], 1e-6), "o")
-        ax.annotate(a["level"], (a["wall_s"], max(a["amp_err_max"], 1e-6)), fontsize=7, xytext=(4, 4),
-                    textcoords="offset points")
+        ax.annotate(a["level"], (a["wall_s"], max(a["amp_err_max"], 1e-6)), fontsize=7,
+                    xytext=(4, 4 - 12 * (k % 2)), textcoords="offset points")  # alternate: close levels
     ax.set_xlabel("wall time over all scenes (s)")
     ax.set_ylabel("max relative amplitude error vs DEM 3d RK4 fine")
     ax.set_title("speed / accuracy (Pareto)")
