@@ -8,7 +8,7 @@ import pytest
 from granular_graph.dem import simulate
 from granular_graph.dem.analysis import chain_amplitude
 from granular_graph.propagation import propagate
-from granular_graph.topologies import chain, paper_network, y_split
+from granular_graph.topologies import chain, corner, paper_network, y_split
 
 
 @pytest.fixture(scope="module")
@@ -79,3 +79,13 @@ def test_dem_at_the_30_degree_clearance_limit_stays_finite():
     r = simulate(paper_network(2, alpha_deg=30.0), mode="3d", safety=300)
     assert np.all(np.isfinite(r.peak_force[np.isfinite(r.peak_force)]))
     assert r.max_relative_energy_drift < 1e-5
+
+
+def test_dem_corner_near_90_degrees_stays_finite_and_conserves_energy():
+    """At a bend of 89 degrees the quasi-particle T_C -> 0, but the DEM's corner bead,
+    pushed into its backing wall, rebounds along the bisector into the outgoing chain:
+    measured 19 N of 40 N (T_C predicts 0.3 N).  The run must stay finite and conservative."""
+    r = simulate(corner(89.0, 16, 16), source="inject", amplitude=40.0, safety=300)
+    assert np.all(np.isfinite(r.energy)) and r.max_relative_energy_drift < 1e-5
+    out = chain_amplitude(r, "corner", "exit")
+    assert math.isfinite(out) and 0.0 < out < 40.0
