@@ -43,6 +43,8 @@ __all__ = [
     "y_split",
     "y_merge",
     "paper_network",
+    "honeycomb",
+    "orient",
     "BUILDERS",
     "from_spec",
     "load_scene",
@@ -237,8 +239,219 @@ def paper_network(
     return validate(G)
 
 
+def orient(U: nx.Graph, sources, *, bead: Bead | None = None, name: str | None = None) -> nx.DiGraph:
+    """The DAG of first arrivals of an embedded undirected layout.
+
+    A leading pulse leaves every source along its one chain and, at every
+    junction, can go on into any chain that bends by less than 90 degrees from
+    the one it came by (a sharper turn transmits no forward momentum).  Each
+    chain is directed the way the first pulse through it travels (Dijkstra over
+    (node, incoming chain) states, with travel times L / V at one amplitude for
+    every chain's beads, so mixed beads order correctly); chains no leading
+    pulse can enter are left out, and so are nodes left without a chain.  Kinds
+    follow from the directed degrees: in 0 a source, out 0 an exit, in 1 a
+    split or corner, in >= 2 and out 1 a merge.
+
+    Parameters
+    ----------
+    U : networkx.Graph
+        Nodes with ``pos`` (m) and optionally ``bead``, ``r``, and source
+        excitations; edges with ``n_beads`` and optionally ``bead``; graph
+        ``bead``/``name`` optional.
+    sources : iterable
+        The nodes where pulses enter; each must have exactly one chain.
+    bead : Bead, optional
+        Default bead (else ``U.graph['bead']``, else the seed's).
+
+    Raises
+    ------
+    GranularGraphError
+        A source that is not a node or has other than one chain; a node where
+        pulses would arrive by two chains and leave by two (not a junction kind),
+        or arrive by two and not leave; and any error of :func:`validate`.
+
+    Examples
+    --------
+    >>> U = nx.Graph()
+    >>> U.add_node("a", pos=(0.0, 0.0)); U.add_node("b", pos=(0.057, 0.0))
+    >>> U.add_edge("a", "b", n_beads=5)
+    >>> G = orient(U, ["b"])
+    >>> list(G.edges), G.nodes["a"]["kind"]
+    ([('b', 'a')], 'exit')
+    """
+    import heapq
+
+    from .solitary import wave_speed
+
+    if not isinstance(U, nx.Graph) or U.is_directed() or U.is_multigraph():
+        raise GranularGraphError(f"orient needs an undirected networkx.Graph, got {type(U).__name__}")
+    default = bead if bead is not None else U.graph.get("bead", DEFAULT_BEAD)
+    srcs = list(sources)
+    for s in srcs:
+        if s not in U:
+            raise GranularGraphError(f"source {s!r} is not a node of the layout")
+        if U.degree(s) != 1:
+            raise GranularGraphError(f"source {s!r} has {U.degree(s)} chains; a source feeds exactly one chain")
+    for n, data in U.nodes(data=True):
+        if "pos" not in data:
+            raise GranularGraphError(f"node {n!r} has no 'pos'; give pos=(x, y) in metres")
+    pos = {n: (float(d["pos"][0]), float(d["pos"][1])) for n, d in U.nodes(data=True)}
+
+    def unit(u, v):
+        dx, dy = pos[v][0] - pos[u][0], pos[v][1] - pos[u][1]
+        length = math.hypot(dx, dy)
+        return dx / length, dy / length, length
+
+    cost = {}
+    for u, v, d in U.edges(data=True):
+        b = d.get("bead", default)
+        cost[u, v] = cost[v, u] = unit(u, v)[2] / wave_speed(b, 1.0)
+    # States are directed chains (u, v): a pulse travelling from u to v, reaching v at time t.
+    best: dict = {}
+    heap = [(cost[s, next(iter(U[s]))], s, next(iter(U[s]))) for s in srcs]
+    heapq.heapify(heap)
+    cos_limit = 1e-9  # a turn must keep a positive forward component: bend < 90 degrees
+    while heap:
+        t, u, v = heapq.heappop(heap)
+        if (u, v) in best or (v, u) in best:
+            continue  # this chain is already carrying a first pulse (in either direction)
+        best[u, v] = t
+        ax, ay, _ = unit(u, v)
+        for w in U[v]:
+            if w == u or (v, w) in best or (w, v) in best:
+                continue
+            bx, by, _ = unit(v, w)
+            if ax * bx + ay * by > cos_limit:
+                heapq.heappush(heap, (t + cost[v, w], v, w))
+    G = nx.DiGraph(bead=default, name=name or U.graph.get("name", "oriented layout"))
+    used = {n for e in best for n in e}
+    for n in U.nodes:
+        if n in used:
+            G.add_node(n, **{k: v for k, v in U.nodes[n].items() if k != "kind"})
+    for (u, v) in best:
+        G.add_edge(u, v, **U.edges[u, v])
+    for n in G.nodes:
+        n_in, n_out = G.in_degree(n), G.out_degree(n)
+        if n_in == 0:
+            kind = "source"
+        elif n_out == 0:
+            if n_in > 1:
+                raise GranularGraphError(
+                    f"node {n!r}: first pulses arrive by {n_in} chains and none leaves; add an exit chain"
+                )
+            kind = "exit"
+        elif n_in == 1:
+            kind = "split" if n_out > 1 else "corner"
+        elif n_out == 1:
+            kind = "merge"
+        else:
+            raise GranularGraphError(
+                f"node {n!r}: first pulses arrive by {n_in} chains and leave by {n_out}; a junction is a "
+                "split or a merge (separate it into a merge followed by a split)"
+            )
+        G.nodes[n]["kind"] = kind
+        if kind != "exit":
+            G.nodes[n].pop("r", None)
+    return validate(G)
+
+
+def honeycomb(
+    rows: int = 3,
+    cols: int = 4,
+    alpha_deg: float = 35.0,
+    branch_beads: int = 6,
+    *,
+    link_beads: int | None = None,
+    lead_beads: int = 10,
+    side: str = "left",
+    excite: str = "middle",
+    bead: Bead | None = None,
+) -> nx.DiGraph:
+    """A band of the seed's hexagonal lattice that can be excited from either side.
+
+    ``cols`` columns of splits and merges (``rows`` junctions in even columns,
+    ``rows - 1`` in odd ones, so the band is symmetric about its axis), joined
+    by diagonal chains of ``branch_beads`` at +-alpha and straight links of
+    ``link_beads`` (default ``branch_beads``); every junction of the first and
+    last columns has a lead chain of ``lead_beads`` to a terminal, ``L.i`` on
+    the left and ``R.i`` on the right.  With an even ``cols`` the layout is
+    mirror-symmetric left to right, so exciting it from the right is the same
+    network seen in a mirror.  The undirected layout is oriented from the
+    sources by :func:`orient`.
+
+    Parameters
+    ----------
+    side : {"left", "right"}
+        Where the pulses enter.
+    excite : {"middle", "all"}
+        One source at the middle terminal (``rows`` odd), or every terminal of
+        that side, struck together.
+
+    Examples
+    --------
+    >>> G = honeycomb(3, 4)
+    >>> [n for n, k in G.nodes(data="kind") if k == "source"]
+    ['L.1']
+    >>> sorted(n for n, k in G.nodes(data="kind") if k == "exit")
+    ['R.0', 'R.1', 'R.2']
+    """
+    nr, nc = _count("rows", rows, 1), _count("cols", cols, 1)
+    a = _angle("alpha_deg", alpha_deg)
+    nb, nlead = _count("branch_beads", branch_beads), _count("lead_beads", lead_beads)
+    nl = nb if link_beads is None else _count("link_beads", link_beads)
+    if side not in ("left", "right"):
+        raise GranularGraphError(f"side must be 'left' or 'right', got {side!r}")
+    if excite not in ("middle", "all"):
+        raise GranularGraphError(f"excite must be 'middle' or 'all', got {excite!r}")
+    if excite == "middle" and nr % 2 == 0:
+        raise GranularGraphError(f"excite='middle' needs an odd number of rows, got rows={nr}")
+    b = _bead(bead)
+    d = b.diameter
+    ld, lh, llead = (nb + 1) * d, (nl + 1) * d, (nlead + 1) * d
+    dx, h = ld * math.cos(a), ld * math.sin(a)
+    period = dx + lh
+    U = nx.Graph(bead=b, name=f"honeycomb({nr}, {nc}, alpha_deg={alpha_deg}, branch_beads={nb}, {side})")
+
+    def ys(c):  # even columns: rows junctions, odd: rows - 1, centred on y = 0
+        count = nr if c % 2 == 0 else nr - 1
+        return [(2 * i + (c % 2) - (nr - 1)) * h for i in range(count)]
+
+    x0 = llead
+    for c in range(nc + 1):
+        for i, y in enumerate(ys(c)):
+            if c < nc:  # the split-side junction of column c
+                U.add_node(f"B.{c}.{i}", pos=(x0 + c * period, y))
+            if c > 0:  # the merge-side junction of column c, a link before B.c
+                U.add_node(f"A.{c}.{i}", pos=(x0 + c * period - lh, y))
+                if c < nc:
+                    U.add_edge(f"A.{c}.{i}", f"B.{c}.{i}", n_beads=nl)
+    for c in range(nc):
+        targets = {round(y / h): i for i, y in enumerate(ys(c + 1))}
+        for i, y in enumerate(ys(c)):
+            for step in (-1, 1):
+                j = targets.get(round(y / h) + step)
+                if j is not None:
+                    U.add_edge(f"B.{c}.{i}", f"A.{c + 1}.{j}", n_beads=nb)
+    span = (nr - 1) * 2 * h or 1.0
+    for i, y in enumerate(ys(0)):
+        U.add_node(f"L.{i}", pos=(0.0, y), r=y / span if nr > 1 else 0.0)
+        U.add_edge(f"L.{i}", f"B.0.{i}", n_beads=nlead)
+    for i, y in enumerate(ys(nc)):
+        xa = x0 + nc * period - lh
+        U.add_node(f"R.{i}", pos=(xa + llead, y), r=y / span if nr > 1 else 0.0)
+        U.add_edge(f"A.{nc}.{i}", f"R.{i}", n_beads=nlead)
+    terminals = [n for n in U if n.startswith("L." if side == "left" else "R.")]
+    if side == "right" and U.degree(terminals[0]) != 1:  # pragma: no cover - guarded by construction
+        raise GranularGraphError("honeycomb: right terminals must have one chain")
+    if excite == "middle":
+        terminals = [terminals[len(terminals) // 2]]
+    for s in terminals:
+        U.nodes[s]["time"] = 0.0
+    return orient(U, terminals)
+
+
 BUILDERS: dict[str, Callable[..., nx.DiGraph]] = {
-    f.__name__: f for f in (chain, corner, y_split, y_merge, paper_network)
+    f.__name__: f for f in (chain, corner, y_split, y_merge, paper_network, honeycomb)
 }
 """Builders a scene file may name under ``[network] builder``."""
 

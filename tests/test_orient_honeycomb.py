@@ -1,0 +1,93 @@
+"""orient(): the DAG of first arrivals of an undirected layout; honeycomb() built on it."""
+
+import networkx as nx
+import pytest
+
+from granular_graph.errors import GranularGraphError
+from granular_graph.propagation import propagate
+from granular_graph.topologies import from_spec, honeycomb, orient, paper_network
+
+
+def undirected(G):
+    U = nx.Graph(bead=G.graph["bead"])
+    for n, d in G.nodes(data=True):
+        U.add_node(n, **{k: v for k, v in d.items() if k != "kind"})
+    for u, v, d in G.edges(data=True):
+        U.add_edge(u, v, **d)
+    return U
+
+
+@pytest.mark.parametrize("levels", [1, 2, 3, 5])
+def test_orienting_the_paper_network_from_its_source_gives_it_back(levels):
+    G = paper_network(levels, alpha_deg=37.0, branch_beads=8)
+    H = orient(undirected(G), ["source"])
+    assert set(H.edges) == set(G.edges)
+    assert all(H.nodes[n]["kind"] == G.nodes[n]["kind"] for n in G)
+
+
+def test_orienting_from_the_other_end_reverses_a_chain():
+    G = paper_network(1)
+    U = undirected(G)
+    H = orient(U, ["exit.0"])  # struck at an exit, the pulse runs back to the source end
+    assert H.has_edge("node.1.0", "exit.0") is False and H.has_edge("exit.0", "node.1.0")
+    assert H.nodes["source"]["kind"] == "exit"
+
+
+def test_chains_no_leading_pulse_can_enter_are_left_out():
+    """From the middle of one side, the lattice's backward diagonals (a turn of
+    180 - 2 alpha > 90 degrees) carry no leading pulse."""
+    G = honeycomb(3, 4)
+    assert "L.0" not in G and "L.2" not in G
+    assert G.nodes["L.1"]["kind"] == "source"
+
+
+def test_honeycomb_excited_from_either_side_is_the_same_network_in_a_mirror():
+    left = propagate(honeycomb(5, 6, side="left"))
+    right = propagate(honeycomb(5, 6, side="right"))
+    for j in range(5):
+        a, b = left.exit(f"R.{j}"), right.exit(f"L.{j}")
+        assert a.log_amplitude == pytest.approx(b.log_amplitude, rel=1e-12)
+        assert a.time == pytest.approx(b.time, rel=1e-12)
+        assert a.r == pytest.approx(b.r)
+
+
+def test_honeycomb_from_a_point_matches_the_paper_network_in_the_middle():
+    # Three rows, four columns: the middle path is the paper network's N = 4 middle path.
+    hc = propagate(honeycomb(3, 4, branch_beads=6), amplitude=1.0).exit("R.1")
+    pn = propagate(paper_network(4, branch_beads=6), amplitude=1.0).exit("exit.2")
+    assert hc.log_amplitude == pytest.approx(pn.log_amplitude, rel=1e-12)
+    assert hc.path == pn.path
+
+
+def test_a_plane_wave_recombines_more_than_a_point_impact():
+    point = propagate(honeycomb(3, 4, excite="middle"), amplitude=1.0).exit("R.1")
+    plane = propagate(honeycomb(3, 4, excite="all"), amplitude=1.0).exit("R.1")
+    assert plane.amplitude > point.amplitude and plane.path["M"] >= point.path["M"]
+
+
+def test_honeycomb_loads_from_a_scene_spec():
+    G = from_spec({"network": {"builder": "honeycomb", "rows": 3, "cols": 2, "side": "right"}})
+    assert [n for n, k in G.nodes(data="kind") if k == "source"] == ["R.1"]
+
+
+@pytest.mark.parametrize("kwargs, match", [({"rows": 2}, "odd number of rows"), ({"side": "top"}, "side must be"),
+                                           ({"excite": "some"}, "excite must be"), ({"cols": 0}, "cols")])
+def test_bad_honeycomb_arguments_name_the_argument(kwargs, match):
+    with pytest.raises(GranularGraphError, match=match):
+        honeycomb(**kwargs)
+
+
+def test_orient_refuses_a_source_with_two_chains_and_a_crossing_junction():
+    U = undirected(paper_network(2))
+    with pytest.raises(GranularGraphError, match="source 'split.0.0' has 3 chains"):
+        orient(U, ["split.0.0"])
+    import math
+
+    X = nx.Graph()
+    d = 0.0095
+    X.add_node("c", pos=(0.0, 0.0))
+    for name, angle in {"a": 160.0, "b": 200.0, "e": 20.0, "f": -20.0}.items():
+        X.add_node(name, pos=(11 * d * math.cos(math.radians(angle)), 11 * d * math.sin(math.radians(angle))))
+        X.add_edge(name, "c", n_beads=10)
+    with pytest.raises(GranularGraphError, match="node 'c': first pulses arrive by 2 chains and leave by 2"):
+        orient(X, ["a", "b"])
