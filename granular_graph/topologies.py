@@ -44,6 +44,7 @@ __all__ = [
     "y_merge",
     "paper_network",
     "honeycomb",
+    "focusing",
     "orient",
     "BUILDERS",
     "from_spec",
@@ -450,8 +451,82 @@ def honeycomb(
     return orient(U, terminals)
 
 
+def focusing(
+    levels: int = 3,
+    alpha_deg: float = 35.0,
+    branch_beads: int = 6,
+    entry_beads: int = 10,
+    exit_beads: int = 10,
+    *,
+    link_beads: int | None = None,
+    lead_beads: int = 10,
+    multi_source: bool = False,
+    bead: Bead | None = None,
+) -> nx.DiGraph:
+    """A lens: the seed's network of ``levels`` levels spreads a pulse, its mirror image
+    gathers it back into one exit chain.
+
+    The expanding half is :func:`paper_network` without its exits; each of its
+    N + 1 last lattice nodes is joined by a link of ``link_beads`` to its mirror
+    image, and the mirrored source end becomes the exit (``exit``, after
+    ``exit_beads``).  With ``multi_source=True`` only the gathering half is
+    kept: N + 1 synchronised sources ``source.j`` feed it through lead chains of
+    ``lead_beads`` (strikers on an arc of the lattice's last level), and the
+    lens focuses their pulses.  Node ids of the mirror half end in ``'``.
+
+    Examples
+    --------
+    >>> G = focusing(2)
+    >>> [n for n, k in G.nodes(data="kind") if k == "exit"]
+    ['exit']
+    >>> H = focusing(2, multi_source=True)
+    >>> sorted(n for n, k in H.nodes(data="kind") if k == "source")
+    ['source.0', 'source.1', 'source.2']
+    """
+    n = _count("levels", levels, 1)
+    nb = _count("branch_beads", branch_beads)
+    nl = nb if link_beads is None else _count("link_beads", link_beads)
+    nx_, nlead = _count("exit_beads", exit_beads), _count("lead_beads", lead_beads)
+    half = paper_network(n, alpha_deg, nb, entry_beads, 0, link_beads=nl, bead=bead)
+    b = half.graph["bead"]
+    d = b.diameter
+    last = [f"node.{n}.{j}" for j in range(n + 1)]
+    mirror_x = half.nodes[last[0]]["pos"][0] + 0.5 * (nl + 1) * d
+    U = nx.Graph(bead=b, name=f"focusing({n}, alpha_deg={alpha_deg}, branch_beads={nb}"
+                             f"{', multi_source' if multi_source else ''})")
+    keep = [v for v in half if not v.startswith("exit.") and v != "source"]
+    for v in keep:
+        x, y = half.nodes[v]["pos"]
+        if not multi_source:
+            U.add_node(v, pos=(x, y))
+        U.add_node(v + "'", pos=(2.0 * mirror_x - x, y))
+    for u, v, data in half.edges(data=True):
+        if u in keep and v in keep:
+            if not multi_source:
+                U.add_edge(u, v, **data)
+            U.add_edge(u + "'", v + "'", **data)
+    s0 = half.nodes["split.0.0"]["pos"]
+    U.add_node("exit", pos=(2.0 * mirror_x - s0[0] + (nx_ + 1) * d, 0.0), r=0.0)
+    U.add_edge("split.0.0'", "exit", n_beads=nx_)
+    if multi_source:
+        sources = []
+        for j, v in enumerate(last):
+            x, y = U.nodes[v + "'"]["pos"]
+            src = f"source.{j}"
+            U.add_node(src, pos=(x - (nlead + 1) * d, y), time=0.0)
+            U.add_edge(src, v + "'", n_beads=nlead)
+            sources.append(src)
+    else:
+        U.add_node("source", pos=(0.0, 0.0))
+        U.add_edge("source", "split.0.0", n_beads=half.edges["source", "split.0.0"]["n_beads"])
+        for v in last:
+            U.add_edge(v, v + "'", n_beads=nl)
+        sources = ["source"]
+    return orient(U, sources)
+
+
 BUILDERS: dict[str, Callable[..., nx.DiGraph]] = {
-    f.__name__: f for f in (chain, corner, y_split, y_merge, paper_network, honeycomb)
+    f.__name__: f for f in (chain, corner, y_split, y_merge, paper_network, honeycomb, focusing)
 }
 """Builders a scene file may name under ``[network] builder``."""
 

@@ -5,7 +5,7 @@ import pytest
 
 from granular_graph.errors import GranularGraphError
 from granular_graph.propagation import propagate
-from granular_graph.topologies import from_spec, honeycomb, orient, paper_network
+from granular_graph.topologies import focusing, from_spec, honeycomb, orient, paper_network
 
 
 def undirected(G):
@@ -91,3 +91,35 @@ def test_orient_refuses_a_source_with_two_chains_and_a_crossing_junction():
         X.add_edge(name, "c", n_beads=10)
     with pytest.raises(GranularGraphError, match="node 'c': first pulses arrive by 2 chains and leave by 2"):
         orient(X, ["a", "b"])
+
+
+@pytest.mark.parametrize("levels", [1, 2, 4])
+def test_focusing_lens_spreads_and_recombines_onto_one_exit(levels):
+    G = focusing(levels, branch_beads=8)
+    res = propagate(G, amplitude=40.0)
+    (row,) = res.exits
+    assert row.node == "exit" and row.path["M"] >= levels  # every gathering level recombines
+    # the gathering half is the mirror image: at each level mirror chains carry equal pulses
+    for (u, v), pulses in res.chains.items():
+        if u.endswith("'") and v.endswith("'"):
+            ym = (-G.nodes[u]["pos"][1], -G.nodes[v]["pos"][1])
+            twin = next(((a, b) for a, b in G.edges if (G.nodes[a]["pos"][1], G.nodes[b]["pos"][1]) == ym
+                         and G.nodes[a]["pos"][0] == G.nodes[u]["pos"][0]
+                         and G.nodes[b]["pos"][0] == G.nodes[v]["pos"][0]), None)
+            if twin is not None:
+                assert res.chains[twin][0].log_amplitude == pytest.approx(pulses[0].log_amplitude, rel=1e-12)
+
+
+def test_multi_source_lens_focuses_synchronised_strikers():
+    G = focusing(3, multi_source=True)
+    srcs = [n for n, k in G.nodes(data="kind") if k == "source"]
+    assert len(srcs) == 4 and all(G.nodes[s]["time"] == 0.0 for s in srcs)
+    row = propagate(G, amplitude=40.0).exit("exit")
+    assert row.path["M"] >= 2  # the synchronised pulses recombine on the way in
+    # the seed's T_M > 1: the focused pulse beats the 40 N of any single striker's path through splits
+    assert row.amplitude > 40.0 * 0.5
+
+
+def test_focusing_loads_from_a_scene_spec():
+    G = from_spec({"network": {"builder": "focusing", "levels": 2, "multi_source": True}})
+    assert sum(k == "source" for _, k in G.nodes(data="kind")) == 3

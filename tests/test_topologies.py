@@ -152,7 +152,7 @@ def test_load_scene_errors_name_the_file(tmp_path):
 
 
 def test_every_builder_is_reachable_from_a_scene():
-    assert set(BUILDERS) == {"chain", "corner", "y_split", "y_merge", "paper_network", "honeycomb"}
+    assert set(BUILDERS) == {"chain", "corner", "y_split", "y_merge", "paper_network", "honeycomb", "focusing"}
     for name in BUILDERS:
         spec = {"network": {"builder": name, **({"levels": 2} if name == "paper_network" else {})}}
         assert from_spec(spec).number_of_nodes() >= 2
