@@ -67,6 +67,13 @@ def _parser() -> argparse.ArgumentParser:
     de.add_argument("--no-dem", action="store_true", help="skip the DEM column")
     _add_dem_parsers(sub)
     _add_derive(sub)
+    sc = sub.add_parser("screen", help="evaluate a sweep of designs (analytic pass), in parallel, resumably")
+    sc.add_argument("sweep", metavar="SWEEP.toml")
+    sc.add_argument("--executor", default="local", metavar="local|processes:N|dask:ADDRESS",
+                    help="where designs run (default: local, a process pool on every core)")
+    sc.add_argument("--out", metavar="FILE", help="CSV or Parquet file of rows; an existing one is resumed")
+    sc.add_argument("--json", action="store_true", help="print the rows as one JSON object")
+    sc.add_argument("--chunk", type=int, default=64, help="designs per task (default 64)")
     va = sub.add_parser("validate", help="rerun the paper reproductions and regenerate docs/validation.md")
     va.add_argument("--quick", action="store_true", help="reduced sizes (minutes, every case)")
     va.add_argument("--case", action="append", metavar="NAME", help="only this case (repeatable)")
@@ -220,9 +227,79 @@ def _run_validate(args) -> int:
     return 0
 
 
+def _executor(spec: str):
+    """A concurrent.futures executor from ``local``, ``processes:N`` or ``dask:ADDRESS``."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    if spec == "local":
+        return ProcessPoolExecutor(os.cpu_count() or 1), None
+    if spec.startswith("processes:"):
+        try:
+            n = int(spec.split(":", 1)[1])
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise _UsageError(f"--executor {spec}: give processes:N with N >= 1")
+        return ProcessPoolExecutor(n), None
+    if spec.startswith("dask:"):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise _UsageError("--executor dask:...: install the dask extra (pip install 'granular-graph[dask]')") from None
+        try:
+            client = Client(spec.split(":", 1)[1], timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise _UsageError(f"--executor {spec}: cannot reach the scheduler ({exc})") from None
+        return client.get_executor(), client
+    raise _UsageError(f"--executor {spec}: valid: local, processes:N, dask:ADDRESS")
+
+
+def _run_screen(args) -> int:
+    from .screening import load_sweep, screen
+
+    base, vary, objective = load_sweep(args.sweep)
+    if args.out and Path(args.out).suffix.lower() not in (".csv", ".parquet"):
+        raise _UsageError(f"--out {args.out}: give a .csv or .parquet file name")
+    if args.chunk < 1:
+        raise _UsageError(f"--chunk {args.chunk}: give an integer >= 1")
+    executor, client = _executor(args.executor)
+    bar = None
+    if sys.stderr.isatty() and not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(unit="design", file=sys.stderr, leave=False)
+
+    def progress(done, total):
+        if bar is not None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+    try:
+        df = screen(base, vary, objective=objective, executor=executor, out=args.out, chunk=args.chunk,
+                    progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+        executor.shutdown()
+        if client is not None:
+            client.close()
+    if args.json:
+        _dump({"sweep": str(args.sweep), "objective": objective, "rows": df.to_dict("records")})
+    else:
+        print(f"sweep {args.sweep}: {len(df)} designs, objective {objective}")
+        print(df.drop(columns="key").to_string(index=False))
+        if args.out:
+            print(f"rows written to {args.out}")
+    return 0
+
+
 def _run(args) -> int:
     if args.command == "validate":
         return _run_validate(args)
+    if args.command == "screen":
+        return _run_screen(args)
     if args.command == "derive":
         return _run_derive(args)
     if args.command in ("dem", "compare"):

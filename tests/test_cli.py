@@ -163,3 +163,25 @@ def test_validate_regenerates_a_report_section_with_its_figure(capsys, tmp_path)
 def test_validate_refuses_an_unknown_case(capsys):
     code, _, err = run(capsys, "validate", "--case", "table9")
     assert code == 2 and "--case table9: unknown case; valid: table1" in err
+
+
+def test_screen_prints_json_rows_and_resumes_from_its_out_file(capsys, tmp_path):
+    out = tmp_path / "rows.csv"
+    code, stdout, _ = run(capsys, "screen", "examples/sweep_angles.toml", "--executor", "processes:2", "--json",
+                          "--out", str(out))
+    assert code == 0
+    doc = json.loads(stdout)
+    assert doc["objective"] == "middle_exit_amplitude" and len(doc["rows"]) == 8
+    assert set(doc["rows"][0]) == {"alpha_deg", "levels", "objective", "key"}
+    code, stdout, _ = run(capsys, "screen", "examples/sweep_angles.toml", "--out", str(out))
+    assert code == 0 and "8 designs" in stdout and len(out.read_text().splitlines()) == 9  # header + 8 rows
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["screen", "examples/sweep_angles.toml", "--executor", "processes:0"], "give processes:N with N >= 1"),
+    (["screen", "examples/sweep_angles.toml", "--out", "rows.txt"], "give a .csv or .parquet file name"),
+    (["screen", "examples/paper_n4.toml"], "[vary] is missing"),
+])
+def test_screen_user_errors_print_one_line_and_exit_2(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err

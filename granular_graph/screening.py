@@ -1,0 +1,322 @@
+"""Design screening: evaluate a family of scenes over a parameter grid, in parallel, resumably.
+
+Contract
+--------
+:func:`screen` takes a base scene specification (the dict of a scene file, see
+:func:`~granular_graph.topologies.from_spec`), the parameters to vary and an
+objective, and returns a :class:`pandas.DataFrame` with one row per design:
+its varied parameters under their own names, ``objective``, and ``key`` (a
+SHA-256 of the design's resolved scene and the objective's name).
+
+* Parameters are named as in the spec: builder keywords by their own name
+  (``alpha_deg``, ``levels``, ...), the excitation as ``amplitude`` or
+  ``striker_velocity``, the bead as ``bead.diameter`` / ``bead.material``.
+* Objectives by name (:data:`OBJECTIVES`) on the analytic leading pass --
+  ``max_exit_amplitude``, ``middle_exit_amplitude`` (the exit nearest r = 0),
+  ``exit_spread`` (the slope of log F against |r|: how fast amplitudes fall off
+  to the sides; larger is more directional), ``arrival_spread`` (latest minus
+  earliest exit arrival, s) -- or any picklable callable taking a
+  :class:`~granular_graph.propagation.Propagation` and returning a float.
+* Work goes out in chunks to an executor: ``None`` (in-process), any
+  :class:`concurrent.futures.Executor` (a process pool, or a Dask cluster's
+  ``Client(...).get_executor()``).  Worker processes run with numba and BLAS
+  limited to one thread.  Rows are gathered, deduplicated by key and written by
+  the calling process only, so a worker that dies mid-chunk (its chunk is
+  rerun by the executor, or by the next call) neither loses nor duplicates a row.
+* With ``out`` (CSV, or Parquet when pyarrow is installed) every finished
+  chunk is appended at once; calling :func:`screen` again with the same file
+  skips the designs whose keys it already holds (resume).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import os
+from concurrent.futures import Executor, as_completed
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import GranularGraphError, SceneError
+
+__all__ = ["OBJECTIVES", "screen", "design_grid", "design_key", "evaluate_designs", "load_sweep", "grid_values"]
+
+
+def _max_exit(res) -> float:
+    return max(row.amplitude for row in res.exits)
+
+
+def _middle_exit(res) -> float:
+    rows = [row for row in res.exits if row.r is not None] or list(res.exits)
+    return min(rows, key=lambda row: abs(row.r) if row.r is not None else 0.0).amplitude
+
+
+def _exit_spread(res) -> float:
+    rows = [row for row in res.exits if row.r is not None]
+    r = np.array([abs(row.r) for row in rows])
+    if len(rows) < 2 or np.ptp(r) == 0:
+        return math.nan
+    return float(-np.polyfit(r, [row.log_amplitude for row in rows], 1)[0])
+
+
+def _arrival_spread(res) -> float:
+    t = [row.time for row in res.exits]
+    return max(t) - min(t)
+
+
+OBJECTIVES: dict[str, Callable] = {
+    "max_exit_amplitude": _max_exit,
+    "middle_exit_amplitude": _middle_exit,
+    "exit_spread": _exit_spread,
+    "arrival_spread": _arrival_spread,
+}
+
+
+def grid_values(name: str, spec) -> list:
+    """The values of one varied parameter: a list, or ``{start, stop, num}`` (inclusive).
+
+    Examples
+    --------
+    >>> grid_values("alpha_deg", {"start": 30, "stop": 45, "num": 4})
+    [30.0, 35.0, 40.0, 45.0]
+    """
+    if isinstance(spec, dict):
+        unknown = set(spec) - {"start", "stop", "num"}
+        if unknown or not {"start", "stop", "num"} <= set(spec):
+            raise SceneError(f"vary.{name}: give a list or a table {{start, stop, num}}, got {spec!r}")
+        num = spec["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise SceneError(f"vary.{name}.num must be an integer >= 1, got {num!r}")
+        return [float(v) for v in np.linspace(spec["start"], spec["stop"], num)]
+    if isinstance(spec, (list, tuple)) and spec:
+        return list(spec)
+    raise SceneError(f"vary.{name}: give a non-empty list or a table {{start, stop, num}}, got {spec!r}")
+
+
+def design_grid(vary: dict) -> list[dict]:
+    """Every combination of the varied parameters, as dicts (the last name varies fastest)."""
+    names = list(vary)
+    values = [grid_values(n, vary[n]) for n in names]
+    return [dict(zip(names, combo)) for combo in itertools.product(*values)]
+
+
+def _resolve(base: dict, params: dict) -> dict:
+    """The scene spec of one design: the base with its parameters put in place."""
+    spec = copy.deepcopy(base)
+    for name, value in params.items():
+        if name in ("amplitude", "striker_velocity"):
+            spec.setdefault("source", {})
+            spec["source"].pop("amplitude", None)
+            spec["source"].pop("striker_velocity", None)
+            spec["source"][name] = value
+        elif name.startswith("bead."):
+            spec.setdefault("bead", {})[name[5:]] = value
+        elif "network" in spec:
+            spec["network"][name] = value
+        else:
+            raise SceneError(f"vary.{name}: only builder scenes ([network]) take builder parameters")
+    return spec
+
+
+def _objective_name(objective) -> str:
+    """A name that is the same in every process and run (no memory addresses)."""
+    import functools
+
+    if isinstance(objective, str):
+        return objective
+    if isinstance(objective, functools.partial):
+        args = ", ".join([repr(a) for a in objective.args] + [f"{k}={v!r}" for k, v in sorted(objective.keywords.items())])
+        return f"partial({_objective_name(objective.func)}, {args})"
+    return f"{getattr(objective, '__module__', '?')}.{getattr(objective, '__qualname__', type(objective).__name__)}"
+
+
+def design_key(spec: dict, objective="max_exit_amplitude") -> str:
+    """SHA-256 of a resolved design and its objective (canonical JSON: sorted keys)."""
+    doc = {"scene": spec, "objective": _objective_name(objective)}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=repr).encode()).hexdigest()
+
+
+def _limit_threads() -> None:
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+
+
+def evaluate_designs(base: dict, designs: list[dict], objective, keys=None) -> list[dict]:
+    """Rows (parameters, objective, key) of ``designs``; runs in a worker process.
+
+    Every design is built, validated and passed on its own (about 2 ms for an
+    N = 6 paper network, most of it building and compiling the scene); the
+    objective sees its full :class:`~granular_graph.propagation.Propagation`.
+    ``keys`` are the designs' keys as the caller computed them (a callable
+    objective's name may read differently in another process).
+    """
+    _limit_threads()
+    from .propagation import propagate
+    from .topologies import from_spec
+
+    fn = OBJECTIVES[objective] if isinstance(objective, str) else objective
+    rows = []
+    for k, params in enumerate(designs):
+        spec = _resolve(base, params)
+        value = float(fn(propagate(from_spec(spec))))
+        key = keys[k] if keys is not None else design_key(spec, objective)
+        rows.append({**params, "objective": value, "key": key})
+    return rows
+
+
+def _read_done(out: Path):
+    import pandas as pd
+
+    if not out.exists():
+        return None
+    return pd.read_parquet(out) if out.suffix == ".parquet" else pd.read_csv(out)
+
+
+def _append(out: Path, rows: list[dict]) -> None:
+    import pandas as pd
+
+    frame = pd.DataFrame(rows)
+    if out.suffix == ".parquet":
+        old = pd.read_parquet(out) if out.exists() else None
+        (frame if old is None else pd.concat([old, frame], ignore_index=True)).to_parquet(out, index=False)
+    else:
+        frame.to_csv(out, mode="a", header=not out.exists(), index=False)
+
+
+def screen(
+    base: dict,
+    vary: dict | list,
+    *,
+    objective: str | Callable = "max_exit_amplitude",
+    executor: Executor | None = None,
+    out: str | Path | None = None,
+    chunk: int = 64,
+    progress: Callable[[int, int], None] | None = None,
+):
+    """Evaluate every design of a sweep; see the module docstring.
+
+    Parameters
+    ----------
+    base : dict
+        The scene spec every design starts from (a scene file's contents).
+    vary : dict or list of dict
+        ``name -> values`` (a grid: every combination) or a list of designs.
+    objective : str or callable
+        A name of :data:`OBJECTIVES`, or ``f(Propagation) -> float``.
+    executor : concurrent.futures.Executor, optional
+        Where chunks run (default: in this process).
+    out : path, optional
+        CSV or Parquet file that receives rows as chunks finish; existing rows are kept
+        and their designs skipped.
+    chunk : int
+        Designs per task.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after every chunk.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per design, in grid order.
+
+    Examples
+    --------
+    >>> base = {"network": {"builder": "paper_network", "levels": 2}}
+    >>> df = screen(base, {"alpha_deg": [30.0, 45.0]}, objective="middle_exit_amplitude")
+    >>> [round(v, 3) for v in df["objective"]]
+    [25.441, 21.468]
+    """
+    import pandas as pd
+
+    if isinstance(objective, str) and objective not in OBJECTIVES:
+        raise GranularGraphError(f"objective {objective!r} is unknown; valid: {', '.join(OBJECTIVES)}")
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise GranularGraphError(f"chunk must be an integer >= 1, got {chunk!r}")
+    designs = design_grid(vary) if isinstance(vary, dict) else [dict(d) for d in vary]
+    if not designs:
+        raise GranularGraphError("the sweep has no designs")
+    keys = [design_key(_resolve(base, d), objective) for d in designs]
+    from .topologies import from_spec
+
+    from_spec(_resolve(base, designs[0]))  # a bad base or parameter fails here, once, with its key named
+    out_path = Path(out) if out is not None else None
+    done = _read_done(out_path) if out_path is not None else None
+    have = set(done["key"]) if done is not None and len(done) else set()
+    todo = [(d, k) for d, k in zip(designs, keys) if k not in have]
+    tasks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
+    rows: dict = {}
+    if done is not None:
+        for rec in done.to_dict("records"):
+            rows[rec["key"]] = rec
+
+    def collect(result):
+        fresh = [r for r in result if r["key"] not in rows]
+        for r in fresh:
+            rows[r["key"]] = r
+        if out_path is not None and fresh:
+            _append(out_path, fresh)
+        if progress is not None:
+            progress(sum(k in rows for k in keys), len(keys))
+
+    if executor is None:
+        for task in tasks:
+            collect(evaluate_designs(base, [d for d, _ in task], objective, [k for _, k in task]))
+    else:
+        futures = [executor.submit(evaluate_designs, base, [d for d, _ in task], objective, [k for _, k in task])
+                   for task in tasks]
+        for fut in as_completed(futures):
+            collect(fut.result())
+    missing = [k for k in keys if k not in rows]
+    if missing:  # pragma: no cover - an executor that dropped tasks without an error
+        raise GranularGraphError(f"{len(missing)} designs were not evaluated; run screen() again to resume")
+    frame = pd.DataFrame([rows[k] for k in keys])
+    names = list(designs[0])
+    return frame[names + ["objective", "key"]]
+
+
+def load_sweep(path: str | Path) -> tuple[dict, dict | list, str]:
+    """Read a sweep file (TOML): ``scene`` (a scene file path) or an inline scene, ``[vary]``, ``[objective]``.
+
+    Returns
+    -------
+    (base spec, vary, objective name)
+    """
+    import tomllib
+
+    p = Path(path)
+    try:
+        spec = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SceneError(f"sweep file {str(p)!r}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+    for key in spec:
+        if key not in ("scene", "network", "nodes", "edges", "bead", "source", "vary", "objective", "name"):
+            raise SceneError(f"sweep file {str(p)!r}: {key}: unknown key; valid: scene, network, bead, source, "
+                             "vary, objective")
+    if "vary" not in spec:
+        raise SceneError(f"sweep file {str(p)!r}: [vary] is missing")
+    obj = spec.get("objective", {"name": "max_exit_amplitude"})
+    if not isinstance(obj, dict) or set(obj) - {"name"} or "name" not in obj:
+        raise SceneError(f"sweep file {str(p)!r}: [objective] takes name = one of {', '.join(OBJECTIVES)}")
+    if obj["name"] not in OBJECTIVES:
+        raise SceneError(f"sweep file {str(p)!r}: objective.name = {obj['name']!r} is unknown; valid: "
+                         f"{', '.join(OBJECTIVES)}")
+    if "scene" in spec:
+        scene_path = (p.parent / spec["scene"]) if not Path(spec["scene"]).is_absolute() else Path(spec["scene"])
+        try:
+            base = tomllib.loads(scene_path.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise SceneError(f"sweep file {str(p)!r}: scene = {spec['scene']!r}: {exc.strerror or exc}") from None
+    else:
+        base = {k: v for k, v in spec.items() if k not in ("vary", "objective", "scene")}
+    vary = spec["vary"]
+    if not isinstance(vary, dict) or not vary:
+        raise SceneError(f"sweep file {str(p)!r}: [vary] must name at least one parameter")
+    for name, values in vary.items():
+        grid_values(name, values)
+    return base, vary, obj["name"]
