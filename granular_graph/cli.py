@@ -74,6 +74,8 @@ def _parser() -> argparse.ArgumentParser:
     sc.add_argument("--out", metavar="FILE", help="CSV or Parquet file of rows; an existing one is resumed")
     sc.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     sc.add_argument("--chunk", type=int, default=64, help="designs per task (default 64)")
+    sc.add_argument("--model", choices=("analytic", "dem"), default="analytic",
+                    help="the leading pass (default) or a DEM run per design (a campaign)")
     va = sub.add_parser("validate", help="rerun the paper reproductions and regenerate docs/validation.md")
     va.add_argument("--quick", action="store_true", help="reduced sizes (minutes, every case)")
     va.add_argument("--case", action="append", metavar="NAME", help="only this case (repeatable)")
@@ -278,7 +280,7 @@ def _run_screen(args) -> int:
 
     try:
         df = screen(base, vary, objective=objective, executor=executor, out=args.out, chunk=args.chunk,
-                    progress=progress)
+                    progress=progress, model=args.model)
     finally:
         if bar is not None:
             bar.close()

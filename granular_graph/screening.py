@@ -146,7 +146,22 @@ def _limit_threads() -> None:
         os.environ[var] = "1"
 
 
-def evaluate_designs(base: dict, designs: list[dict], objective, keys=None) -> list[dict]:
+class _DemExits:
+    """A DEM result seen through the exits interface the objectives read (``.exits`` rows
+    with node, r, amplitude, log_amplitude, time: the seed's measure and the peak time)."""
+
+    def __init__(self, result):
+        from types import SimpleNamespace
+
+        self.result = result
+        t0 = result.source_time()
+        self.exits = tuple(SimpleNamespace(node=row["node"], r=row["r"], amplitude=row["amplitude"],
+                                           log_amplitude=math.log(row["amplitude"]), time=row["time"] - t0)
+                           for row in result.exits_table())
+
+
+def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, model: str = "analytic",
+                     dem_options: dict | None = None) -> list[dict]:
     """Rows (parameters, objective, key) of ``designs``; runs in a worker process.
 
     Every design is built, validated and passed on its own (about 2 ms for an
@@ -163,7 +178,13 @@ def evaluate_designs(base: dict, designs: list[dict], objective, keys=None) -> l
     rows = []
     for k, params in enumerate(designs):
         spec = _resolve(base, params)
-        value = float(fn(propagate(from_spec(spec))))
+        G = from_spec(spec)
+        if model == "dem":
+            from .dem import simulate
+
+            value = float(fn(_DemExits(simulate(G, **(dem_options or {})))))
+        else:
+            value = float(fn(propagate(G)))
         key = keys[k] if keys is not None else design_key(spec, objective)
         rows.append({**params, "objective": value, "key": key})
     return rows
@@ -197,6 +218,8 @@ def screen(
     out: str | Path | None = None,
     chunk: int = 64,
     progress: Callable[[int, int], None] | None = None,
+    model: str = "analytic",
+    dem_options: dict | None = None,
 ):
     """Evaluate every design of a sweep; see the module docstring.
 
@@ -217,6 +240,12 @@ def screen(
         Designs per task.
     progress : callable, optional
         Called as ``progress(done, total)`` after every chunk.
+    model : {"analytic", "dem"}
+        The leading pass (default), or a DEM run per design (a campaign of a handful of
+        designs, seconds to minutes each, through the same executor); the objectives then
+        read the DEM's exits (the seed's measure, times from the source's peak).
+    dem_options : dict, optional
+        Keyword arguments of :func:`~granular_graph.dem.simulate.simulate` (mode, integrator, ...).
 
     Returns
     -------
@@ -232,6 +261,8 @@ def screen(
     """
     import pandas as pd
 
+    if model not in ("analytic", "dem"):
+        raise GranularGraphError(f"model must be 'analytic' or 'dem', got {model!r}")
     if isinstance(objective, str) and objective not in OBJECTIVES:
         raise GranularGraphError(f"objective {objective!r} is unknown; valid: {', '.join(OBJECTIVES)}")
     if not (isinstance(chunk, int) and chunk >= 1):
@@ -239,7 +270,9 @@ def screen(
     designs = design_grid(vary) if isinstance(vary, dict) else [dict(d) for d in vary]
     if not designs:
         raise GranularGraphError("the sweep has no designs")
-    keys = [design_key(_resolve(base, d), objective) for d in designs]
+    tag = objective if model == "analytic" else ("dem", objective, sorted((dem_options or {}).items()))
+    keys = [design_key(_resolve(base, d), _objective_name(objective) if model == "analytic" else repr(tag))
+            for d in designs]
     from .topologies import from_spec
 
     from_spec(_resolve(base, designs[0]))  # a bad base or parameter fails here, once, with its key named
@@ -264,10 +297,11 @@ def screen(
 
     if executor is None:
         for task in tasks:
-            collect(evaluate_designs(base, [d for d, _ in task], objective, [k for _, k in task]))
+            collect(evaluate_designs(base, [d for d, _ in task], objective, [k for _, k in task], model,
+                                     dem_options))
     else:
-        futures = [executor.submit(evaluate_designs, base, [d for d, _ in task], objective, [k for _, k in task])
-                   for task in tasks]
+        futures = [executor.submit(evaluate_designs, base, [d for d, _ in task], objective, [k for _, k in task],
+                                   model, dem_options) for task in tasks]
         for fut in as_completed(futures):
             collect(fut.result())
     missing = [k for k in keys if k not in rows]

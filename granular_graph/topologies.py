@@ -46,6 +46,7 @@ __all__ = [
     "honeycomb",
     "focusing",
     "orient",
+    "assign_beads",
     "BUILDERS",
     "from_spec",
     "load_scene",
@@ -523,6 +524,41 @@ def focusing(
             U.add_edge(v, v + "'", n_beads=nl)
         sources = ["source"]
     return orient(U, sources)
+
+
+def assign_beads(G: nx.DiGraph, beads) -> nx.DiGraph:
+    """A copy of ``G`` with chains of other beads: mixed materials per edge.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph
+        A valid scene.
+    beads : dict or callable
+        ``(u, v) -> Bead`` for the chains to change, or ``f(u, v, data) -> Bead | None``
+        (None keeps the chain's bead).  A bead of another diameter must still close
+        the chain's geometry, so in practice materials change and sizes stay.
+
+    Examples
+    --------
+    >>> from granular_graph.materials import Bead, VEROCLEAR
+    >>> G = assign_beads(paper_network(2), lambda u, v, d: Bead(VEROCLEAR, 0.0095) if u.startswith("split.1") else None)
+    >>> sorted({d["bead"].material.name for _, _, d in G.edges(data=True) if "bead" in d})
+    ['veroclear']
+    """
+    H = G.copy()
+    if callable(beads):
+        chosen = {(u, v): beads(u, v, d) for u, v, d in H.edges(data=True)}
+    elif isinstance(beads, dict):
+        chosen = dict(beads)
+        for e in chosen:
+            if not H.has_edge(*e):
+                raise GranularGraphError(f"assign_beads: {e!r} is not a chain of the scene")
+    else:
+        raise GranularGraphError("assign_beads: give a dict (u, v) -> Bead or a function (u, v, data) -> Bead")
+    for e, b in chosen.items():
+        if b is not None:
+            H.edges[e]["bead"] = _bead(b)
+    return validate(H)
 
 
 BUILDERS: dict[str, Callable[..., nx.DiGraph]] = {

@@ -123,3 +123,17 @@ def test_multi_source_lens_focuses_synchronised_strikers():
 def test_focusing_loads_from_a_scene_spec():
     G = from_spec({"network": {"builder": "focusing", "levels": 2, "multi_source": True}})
     assert sum(k == "source" for _, k in G.nodes(data="kind")) == 3
+
+
+def test_mixed_material_chains_propagate_with_the_general_coefficients():
+    from granular_graph.materials import VEROCLEAR, Bead
+    from granular_graph.topologies import assign_beads
+
+    soft = Bead(VEROCLEAR, 0.0095)
+    G = assign_beads(paper_network(2), lambda u, v, d: soft if v.startswith("exit") else None)
+    res = propagate(G, amplitude=10.0)
+    steel = propagate(paper_network(2), amplitude=10.0)
+    # into softer, lighter beads the particle force drops and the pulse slows
+    assert all(a.amplitude < b.amplitude and a.time > b.time for a, b in zip(res.exits, steel.exits))
+    with pytest.raises(GranularGraphError, match="is not a chain of the scene"):
+        assign_beads(paper_network(2), {("source", "exit.0"): soft})

@@ -111,3 +111,14 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_no_row(dask_client, tmp_
     assert len(df) == 8 and df["key"].is_unique
     assert len(written) == 8 and written["key"].is_unique
     assert list(df["objective"]) == list(screen(BASE, VARY)["objective"])
+
+
+def test_dem_campaigns_go_through_the_same_executor():
+    base = {"network": {"builder": "y_split", "entry_beads": 12, "branch_beads": 12}}
+    vary = {"alpha_deg": [35.0, 45.0]}
+    with ProcessPoolExecutor(2) as pool:
+        dem = screen(base, vary, model="dem", dem_options={"mode": "2d", "safety": 200}, executor=pool, chunk=1)
+    analytic = screen(base, vary)
+    assert len(dem) == 2 and set(dem["key"]).isdisjoint(analytic["key"])  # a DEM row is another design
+    for a, d in zip(analytic["objective"], dem["objective"]):
+        assert d == pytest.approx(a, rel=0.03)  # the split at these angles: DEM within 3 % of T_S
