@@ -142,8 +142,14 @@ def design_key(spec: dict, objective="max_exit_amplitude") -> str:
 
 
 def _limit_threads() -> None:
+    """One thread per worker: for libraries imported from now on (environment) and for
+    numba if it is loaded already (its kernels here are serial, but a user's need not be)."""
+    import sys
+
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
+    if "numba" in sys.modules:
+        sys.modules["numba"].set_num_threads(1)
 
 
 class _DemExits:
