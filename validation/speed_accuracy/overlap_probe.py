@@ -1,0 +1,71 @@
+"""Can an analytic correction for overlapping pulses close the short-branch gap?  (No, so far.)
+
+Run:  python validation/speed_accuracy/overlap_probe.py
+
+The leading pass's error against the DEM grows on short (6-bead) chains because
+unequal pulses reach a merge less than a pulse duration apart and interact.
+Two corrections at such merges are measured against the DEM exits of the paper
+networks N = 2..6 (3d, exits extended, 300 steps per contact; values below):
+
+* ``full``: recombine the two unequal pulses with the quasi-particle collision
+  (coefficients.merge_velocity_ratio with V_2/V_1 = (F_2/F_1)^(5/6));
+* ``weighted``: the same, weighted by the overlap 1 - dt/duration, the rest as
+  the seed's corner fallback.
+
+Both make the worst exit worse than the seed's rule (``seed``), so neither is
+a level of the ladder.  Measured: seed 14.7 % / 34.5 % (median / max, short),
+9.8 % / 21.0 % (long); full 22.5 % / 127 % and 52 % / 131 %; weighted
+13.2 % / 42 % and 20 % / 34 %.
+"""
+import math, numpy as np
+from granular_graph import coefficients as coef
+from granular_graph.materials import DEFAULT_BEAD as bead
+from granular_graph.solitary import log_wave_speed, pulse_width, striker_amplitude
+
+DEM = {6: {2: [12.18, 24.12, 12.18], 3: [6.05, 14.83, 14.83, 6.05], 4: [3.01, 7.59, 15.05, 7.59, 3.01],
+           5: [1.49, 3.76, 9.25, 9.25, 3.76, 1.49], 6: [0.74, 1.86, 4.73, 9.39, 4.73, 1.86, 0.74]},
+       16: {2: [12.17, 24.11, 12.17], 3: [6.05, 11.92, 11.92, 6.05], 4: [3.0, 5.91, 11.78, 5.91, 3.0],
+            5: [1.49, 2.91, 5.82, 5.82, 2.91, 1.49], 6: [0.74, 1.44, 2.9, 5.79, 2.9, 1.44, 0.74]}}
+
+def run(levels, nb, mode):
+    """Leading + trailing pulses on the lattice (two pulses per chain at most), with a merge rule."""
+    a = math.radians(35.0); d = bead.diameter
+    off = log_wave_speed(bead, 0.0); lw = math.log(pulse_width(bead))
+    lts, ltc, ltm = coef.log_split(a), coef.log_corner(a), coef.log_recombine(a)
+    Ld, Lh = (nb+1)*d, (nb+1)*d
+    def tr(t, lf, L): return t + math.exp(math.log(L) - off - lf/6)
+    lf0 = math.log(striker_amplitude(bead, 0.44))
+    S = [(lf0, tr(0, lf0, 11*d))]
+    for k in range(1, levels+1):
+        B = [(lf+lts, tr(t, lf+lts, Ld)) for lf, t in S]
+        nodes = []
+        for j in range(k+1):
+            ins = []
+            if j >= 1: ins.append(B[j-1])
+            if j <= k-1: ins.append(B[j])
+            if len(ins) == 1:
+                lf, t = ins[0]; nodes.append((lf+ltc, t)); continue
+            (f1, t1), (f2, t2) = sorted(ins, key=lambda p: (p[1], -p[0]))
+            tau = math.exp(lw - off - f1/6)
+            if abs(f1-f2) <= 1e-6 and t2-t1 <= 0.1*tau:
+                nodes.append((f1+ltm, t2)); continue
+            dt = (t2-t1)/tau
+            if mode == "seed" or dt >= 1.0:
+                nodes.append((f1+ltc, t1)); continue
+            v2 = math.exp((f2-f1)*5/6)
+            vt = coef.merge_velocity_ratio([a, -a], velocity_ratios=[1.0, v2])
+            lrec = 1.2*math.log(vt)
+            w = 1.0 if mode == "full" else max(0.0, 1.0 - dt)
+            nodes.append((f1 + w*lrec + (1-w)*ltc, t1 + w*(t2-t1)))
+        if k < levels:
+            S = [(lf, tr(t, lf, Lh)) for lf, t in nodes]
+        else:
+            return np.array([math.exp(lf) for lf, t in nodes])
+
+for mode in ("seed", "full", "weighted"):
+    for nb in (6, 16):
+        errs = []
+        for n, dem in DEM[nb].items():
+            pred = run(n, nb, mode)
+            errs += list(np.abs(pred/np.array(dem) - 1))
+        print(mode, nb, "median %.3f max %.3f" % (np.median(errs), np.max(errs)))
