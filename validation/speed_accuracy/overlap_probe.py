@@ -5,7 +5,7 @@ Run:  python validation/speed_accuracy/overlap_probe.py
 The leading pass's error against the DEM grows on short (6-bead) chains because
 unequal pulses reach a merge less than a pulse duration apart and interact.
 Two corrections at such merges are measured against the DEM exits of the paper
-networks N = 2..6 (3d, exits extended, 300 steps per contact; values below):
+networks N = 2..6 (3d, exits extended, 300 steps per contact, run by this script):
 
 * ``full``: recombine the two unequal pulses with the quasi-particle collision
   (coefficients.merge_velocity_ratio with V_2/V_1 = (F_2/F_1)^(5/6));
@@ -22,10 +22,18 @@ from granular_graph import coefficients as coef
 from granular_graph.materials import DEFAULT_BEAD as bead
 from granular_graph.solitary import log_wave_speed, pulse_width, striker_amplitude
 
-DEM = {6: {2: [12.18, 24.12, 12.18], 3: [6.05, 14.83, 14.83, 6.05], 4: [3.01, 7.59, 15.05, 7.59, 3.01],
-           5: [1.49, 3.76, 9.25, 9.25, 3.76, 1.49], 6: [0.74, 1.86, 4.73, 9.39, 4.73, 1.86, 0.74]},
-       16: {2: [12.17, 24.11, 12.17], 3: [6.05, 11.92, 11.92, 6.05], 4: [3.0, 5.91, 11.78, 5.91, 3.0],
-            5: [1.49, 2.91, 5.82, 5.82, 2.91, 1.49], 6: [0.74, 1.44, 2.9, 5.79, 2.9, 1.44, 0.74]}}
+def dem_exits(nb: int, n: int) -> np.ndarray:
+    """The DEM's leading amplitudes at the exits (seed's measure), run here."""
+    from granular_graph.dem import simulate
+    from granular_graph.dem.analysis import exit_amplitude
+    from granular_graph.topologies import paper_network
+
+    r = simulate(paper_network(n, branch_beads=nb), exit="extend", extension_beads=5, safety=300)
+    return np.array([exit_amplitude(r, f"exit.{j}") for j in range(n + 1)])
+
+
+DEM = {nb: {n: dem_exits(nb, n) for n in range(2, 7)} for nb in (6, 16)}
+
 
 def run(levels, nb, mode):
     """Leading + trailing pulses on the lattice (two pulses per chain at most), with a merge rule."""
