@@ -122,3 +122,15 @@ def test_dem_campaigns_go_through_the_same_executor():
     assert len(dem) == 2 and set(dem["key"]).isdisjoint(analytic["key"])  # a DEM row is another design
     for a, d in zip(analytic["objective"], dem["objective"]):
         assert d == pytest.approx(a, rel=0.03)  # the split at these angles: DEM within 3 % of T_S
+
+
+def test_cli_screen_runs_on_a_dask_scheduler(dask_client, capsys):
+    import json
+
+    from granular_graph.cli import main
+
+    address = dask_client.scheduler.address
+    assert main(["screen", "examples/sweep_angles.toml", "--executor", f"dask:{address}", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    local = screen(*load_sweep("examples/sweep_angles.toml")[:2], objective="middle_exit_amplitude")
+    assert [r["objective"] for r in rows] == list(local["objective"])

@@ -20,7 +20,11 @@ Errors are relative, per exit, of the leading amplitude (the seed's measure,
 exits extended by 5 beads) and of its arrival time (from the leading peak at
 the source bead); a level's wall time is summed over the scenes.  The
 short-branch rows show how the analytic error grows as chains get shorter:
-pulses overlap at merges.
+pulses overlap at merges.  Two analytic corrections for that overlap (unequal
+pulses recombined by the collision formula, in full or weighted by their
+overlap) make the worst exit worse, not better (``overlap_probe.py``: max
+error 128 % and 42 % on short branches against the seed rule's 34.5 %), so
+neither is a level here.
 """
 
 from __future__ import annotations
