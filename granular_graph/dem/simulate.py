@@ -399,6 +399,9 @@ def simulate(
     kernels.forces(pos, *contacts, *walls, st.force, st.absf)
     e0 = kernels.energy(pos, vel, model.mass, *contacts, *walls)
     method = INTEGRATORS[integrator]
+    # A zero-step call compiles (or loads from the cache) the kernel, so the timing below is the run's.
+    _run_chunk(method, 0, dt, 0.0, pos, vel, inv_mass, model.mass, contacts, walls, st, probe_idx,
+               probe_stride if len(probe_idx) else 0, probe_out, energy_stride, energy_out, 0, counters)
     start = time.perf_counter()
     chunk = max(1, min(steps, 2000))
     bar = None
