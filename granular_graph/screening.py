@@ -283,6 +283,14 @@ def screen(
 
     from_spec(_resolve(base, designs[0]))  # a bad base or parameter fails here, once, with its key named
     out_path = Path(out) if out is not None else None
+    if out_path is not None and out_path.suffix not in (".csv", ".parquet"):
+        raise GranularGraphError(f"out = {str(out_path)!r}: give a .csv or .parquet file")
+    if out_path is not None and out_path.suffix == ".parquet":
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise GranularGraphError(f"out = {str(out_path)!r}: Parquet needs pyarrow (pip install pyarrow); "
+                                     "or write a .csv") from None
     done = _read_done(out_path) if out_path is not None else None
     have = set(done["key"]) if done is not None and len(done) else set()
     todo = [(d, k) for d, k in zip(designs, keys) if k not in have]

@@ -134,3 +134,27 @@ def test_cli_screen_runs_on_a_dask_scheduler(dask_client, capsys):
     rows = json.loads(capsys.readouterr().out)["rows"]
     local = screen(*load_sweep("examples/sweep_angles.toml")[:2], objective="middle_exit_amplitude")
     assert [r["objective"] for r in rows] == list(local["objective"])
+
+
+def test_a_sweep_file_may_name_its_scene_file(tmp_path):
+    scene = tmp_path / "net.toml"
+    scene.write_text('[network]\nbuilder = "paper_network"\nlevels = 2\n')
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text('scene = "net.toml"\n[vary]\nalpha_deg = [30.0, 40.0]\n[objective]\nname = "arrival_spread"\n')
+    base, vary, objective = load_sweep(sweep)
+    assert base == {"network": {"builder": "paper_network", "levels": 2}} and objective == "arrival_spread"
+    df = screen(base, vary, objective=objective)
+    assert len(df) == 2 and (df["objective"] > 0).all()
+
+
+def test_output_file_kinds_are_checked_up_front(tmp_path):
+    with pytest.raises(GranularGraphError, match=r"give a \.csv or \.parquet file"):
+        screen(BASE, VARY, out=tmp_path / "rows.xlsx")
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        with pytest.raises(GranularGraphError, match="Parquet needs pyarrow"):
+            screen(BASE, VARY, out=tmp_path / "rows.parquet")
+    else:
+        df = screen(BASE, VARY, out=tmp_path / "rows.parquet")
+        assert len(pd.read_parquet(tmp_path / "rows.parquet")) == len(df)
