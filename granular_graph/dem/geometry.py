@@ -88,6 +88,11 @@ class DemModel:
         Stiffness of every wall contact.
     wall_overlap : ndarray, shape (w,)
         Reference overlap (0: walls touch their beads); delta = overlap - normal . u.
+        These are the single walls: corner backings and sensors.
+    channel_lateral, channel_k : ndarray, shapes (n, 3) and (n,)
+        Every bead's channel: the in-plane unit vector across its axis and the
+        bead-wall stiffness.  In 3d its two walls have normals (+-l + z) / sqrt 2
+        (the seed's v-channel), in 2d +-l; both touch the bead at rest.
     beads : tuple of Bead
         Per bead, its material and size.
     labels : tuple
@@ -115,6 +120,8 @@ class DemModel:
     wall_normal: np.ndarray
     wall_k: np.ndarray
     wall_overlap: np.ndarray
+    channel_lateral: np.ndarray
+    channel_k: np.ndarray
     labels: tuple
     beads: tuple
     node_bead: dict
@@ -137,7 +144,8 @@ class DemModel:
         c0 = self.contact_r**2 - np.einsum("ij,ij->i", sep, sep)
         c0[self.contact_touch] = 0.0  # touching pairs: exactly no overlap at rest
         contacts = (self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(sep), c0)
-        walls = (self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap)
+        walls = (self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap,
+                 np.ascontiguousarray(self.channel_lateral[:, :2]), self.channel_k)
         return cols(self.disp), cols(self.vel), contacts, walls
 
 
@@ -230,8 +238,8 @@ def build_model(
     --------
     >>> from granular_graph.topologies import chain
     >>> m = build_model(chain(10))
-    >>> m.n_beads, len(m.contact_i), len(m.wall_bead)   # 12 beads + striker
-    (13, 12, 26)
+    >>> m.n_beads, len(m.contact_i), len(m.channel_k), len(m.wall_bead)   # 12 beads + striker
+    (13, 12, 13, 0)
     """
     if mode not in MODES:
         raise GranularGraphError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
@@ -387,15 +395,10 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         wn.append(normal)
         wk.append(bead_wall_stiffness(beads[i], material))
 
-    s2 = 1.0 / math.sqrt(2.0)
-    for i in range(n):
-        ax, ay = B.axis[i]
-        lateral = (-ay, ax)
-        for sign in (1.0, -1.0):
-            if mode == "3d":  # v-channel: planes at 45 degrees to the network plane, below the bead
-                add_wall(i, (sign * lateral[0] * s2, sign * lateral[1] * s2, s2), wall)
-            else:  # lateral walls in the plane
-                add_wall(i, (sign * lateral[0], sign * lateral[1], 0.0), wall)
+    # Every bead's channel: the pair of walls along its axis, kept as one entry (its lateral
+    # direction), which the kernels evaluate with one projection for both walls.
+    channel_lateral = np.array([(-ay, ax, 0.0) for ax, ay in B.axis]).reshape(-1, 3)
+    channel_k = np.array([bead_wall_stiffness(b, wall) for b in beads])
     for i, (nx_, ny_), material in backing:
         add_wall(i, (nx_, ny_, 0.0), material)
     return DemModel(
@@ -415,6 +418,8 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         wall_normal=np.array(wn, dtype=float).reshape(-1, 3),
         wall_k=np.array(wk, dtype=float),
         wall_overlap=np.zeros(len(wb)),
+        channel_lateral=channel_lateral,
+        channel_k=channel_k,
         labels=model_labels,
         beads=tuple(beads),
         node_bead=node_bead,

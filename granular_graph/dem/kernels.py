@@ -16,8 +16,11 @@ network's extent.  Arrays are those of
   only in compression (no tension).  delta is evaluated as
   ``(c0 - q) / (r + d)`` with ``q = e . (2 s + e)``, ``e = u_j - u_i``, which
   never subtracts two metre-sized numbers;
-* walls ``(wb, wn, wk, w0)``: bead, unit normal into the bead, stiffness and
-  reference overlap; ``delta = w0 - n . u``.
+* walls ``(wb, wn, wk, w0, cl, cwk)``: single walls (bead, unit normal into the
+  bead, stiffness, reference overlap; ``delta = w0 - n . u``), then every bead's
+  channel (its lateral unit vector l and stiffness): in 3d two walls with normals
+  ``(+-l + z) / sqrt 2``, in 2d ``+-l``, both touching at rest and evaluated from
+  one projection ``l . u``.
 
 The seed's particle force of bead i is
 :math:`F_i = \sqrt{\sum_a (\tfrac12\sum_j |F_{ij}\cdot\hat a|)^2}` over the axes
@@ -157,24 +160,73 @@ def _walls2(u, wb, wn, wk, w0, force, absf, awake):
             absf[b, 1] += abs(f * ny)
 
 
+_S2 = 1.0 / np.sqrt(2.0)
+
+
 @njit(cache=True, error_model="numpy")
-def forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf):
+def _channels3(u, cl, cwk, force, absf, awake):
+    # The v-channel of bead i: walls with normals (l + z)/sqrt2 and (-l + z)/sqrt2.
+    for i in range(u.shape[0]):
+        if awake[i] == 0:
+            continue
+        lx = cl[i, 0]
+        ly = cl[i, 1]
+        a = u[i, 0] * lx + u[i, 1] * ly
+        b = u[i, 2]
+        for sign in (1.0, -1.0):
+            delta = -(sign * a + b) * _S2
+            if delta > 0.0:
+                f = cwk[i] * delta * np.sqrt(delta) * _S2
+                fx = sign * f * lx
+                fy = sign * f * ly
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += f
+                absf[i, 0] += abs(fx)
+                absf[i, 1] += abs(fy)
+                absf[i, 2] += f
+
+
+@njit(cache=True, error_model="numpy")
+def _channels2(u, cl, cwk, force, absf, awake):
+    # Lateral walls with normals +l and -l: at most one is pressed.
+    for i in range(u.shape[0]):
+        if awake[i] == 0:
+            continue
+        lx = cl[i, 0]
+        ly = cl[i, 1]
+        s = u[i, 0] * lx + u[i, 1] * ly
+        if s != 0.0:
+            delta = abs(s)
+            f = -cwk[i] * delta * np.sqrt(delta) if s > 0.0 else cwk[i] * delta * np.sqrt(delta)
+            fx = f * lx
+            fy = f * ly
+            force[i, 0] += fx
+            force[i, 1] += fy
+            absf[i, 0] += abs(fx)
+            absf[i, 1] += abs(fy)
+
+
+@njit(cache=True, error_model="numpy")
+def forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk, force, absf):
     """Net force on every bead (``force``) and the sums of |force components| (``absf``).
 
     ``u`` (displacements) has 3 columns (3d mode) or 2 (2d mode); so do ``cs`` and ``wn``.
     """
     force[:, :] = 0.0
     absf[:, :] = 0.0
-    _add_forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf, np.ones(u.shape[0], np.uint8))
+    _add_forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk, force, absf, np.ones(u.shape[0], np.uint8))
 
 
 @njit(cache=True, error_model="numpy")
-def _add_forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf, awake):
+def _add_forces(u, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk, force, absf, awake):
     if u.shape[1] == 3:
         _contacts3(u, ci, cj, ck, cr, cs, c0, force, absf, awake)
+        _channels3(u, cl, cwk, force, absf, awake)
         _walls3(u, wb, wn, wk, w0, force, absf, awake)
     else:
         _contacts2(u, ci, cj, ck, cr, cs, c0, force, absf, awake)
+        _channels2(u, cl, cwk, force, absf, awake)
         _walls2(u, wb, wn, wk, w0, force, absf, awake)
 
 
@@ -189,7 +241,7 @@ def particle_force(absf, out):
 
 
 @njit(cache=True, error_model="numpy")
-def energy(u, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0):
+def energy(u, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk):
     """Kinetic energy plus the Hertz potentials (2/5) K delta^(5/2) of contacts and walls."""
     dim = u.shape[1]
     e = 0.0
@@ -215,11 +267,21 @@ def energy(u, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0):
             delta -= u[b, a] * wn[w, a]
         if delta > 0.0:
             e += 0.4 * wk[w] * delta * delta * np.sqrt(delta)
+    for i in range(u.shape[0]):  # the channels' two walls
+        s = u[i, 0] * cl[i, 0] + u[i, 1] * cl[i, 1]
+        if dim == 3:
+            for sign in (1.0, -1.0):
+                delta = -(sign * s + u[i, 2]) * _S2
+                if delta > 0.0:
+                    e += 0.4 * cwk[i] * delta * delta * np.sqrt(delta)
+        else:
+            delta = abs(s)
+            e += 0.4 * cwk[i] * delta * delta * np.sqrt(delta)
     return e
 
 
 @njit(cache=True, error_model="numpy")
-def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0,
+def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk,
         force, absf, f2, thr2, state, peak2, tpeak, left2, right2, prev2,
         probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, step0,
         awake):
@@ -267,7 +329,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
                 pf[k] += dt * vf[k]
                 ff[k] = 0.0
                 af[k] = 0.0
-            _add_forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf, awake)
+            _add_forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk, force, absf, awake)
             # ... then the second kick.
             for k in range(nd):
                 vf[k] += hm[k] * ff[k]
@@ -285,7 +347,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
                     for a in range(dim):
                         pos[i, a] = x0[i, a] + c * vel[i, a]
                         vel[i, a] = v0[i, a] + c * force[i, a] * inv_mass[i]
-                forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf)
+                forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk, force, absf)
                 wgt = 2.0 if stage < 2 else 1.0
                 for i in range(n):
                     for a in range(dim):
@@ -295,7 +357,7 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
                 for a in range(dim):
                     pos[i, a] = x0[i, a] + dt / 6.0 * kx[i, a]
                     vel[i, a] = v0[i, a] + dt / 6.0 * kv[i, a]
-            forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, force, absf)
+            forces(pos, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk, force, absf)
         # Leading-pulse trackers, written out here: a helper taking the arrays would pay
         # reference counting on every bead and step.  Beads still asleep feel nothing.
         for i in range(n):
@@ -336,6 +398,6 @@ def run(method, n_steps, dt, t0, pos, vel, inv_mass, mass, ci, cj, ck, cr, cs, c
                 probe_out[k, p] = 0.5 * np.sqrt(q)
             probe_count[0] = k + 1
         if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
-            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0)
+            energy_out[energy_count[0]] = energy(pos, vel, mass, ci, cj, ck, cr, cs, c0, wb, wn, wk, w0, cl, cwk)
             energy_count[0] += 1
     return t

@@ -215,7 +215,7 @@ def discrete_wave_profile(bead: Bead, half_width: int = 8):
     ci = np.arange(n - 1, dtype=np.int64)
     contacts = (ci, ci + 1, np.full(n - 1, k), np.full(n - 1, 2 * r),
                 np.column_stack([np.full(n - 1, 2 * r), np.zeros(n - 1)]), np.zeros(n - 1))
-    walls = (np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+    walls = (np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((n, 2)), np.zeros(n))
     dt = float(contact_time(0.5 * m, k, v0)) / 2000.0
 
     def integrate(steps):
@@ -459,6 +459,7 @@ def _shortest_contact_time(model: DemModel, v: float) -> float:
     tc = [np.min(contact_time(mi * mj / (mi + mj), model.contact_k, v))] if len(mi) else []
     if len(model.wall_bead):
         tc.append(np.min(contact_time(model.mass[model.wall_bead], model.wall_k, v)))
+    tc.append(np.min(contact_time(model.mass, model.channel_k, v)))  # every bead's channel walls
     return float(min(tc))
 
 
