@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import coefficients as coef
+from .batch import _word_le
 from .errors import GranularGraphError
 from .materials import DEFAULT_BEAD, Bead
 from .network import check_excitation
@@ -108,7 +109,7 @@ def paper_lattice_pass(
             fa, ta, wa = b_lf[:-1], b_t[:-1], b_w[:-1]  # from split j - 1
             fb, tb, wb = b_lf[1:], b_t[1:], b_w[1:]  # from split j
             # the pass's event order: earlier, then larger, then the smaller word
-            a_first = (ta < tb) | ((ta == tb) & ((fa > fb) | ((fa == fb) & _word_le(wa, wb))))
+            a_first = (ta < tb) | ((ta == tb) & ((fa > fb) | ((fa == fb) & _word_le(wa.T, wb.T))))
             f1, t1, w1 = np.where(a_first, fa, fb), np.where(a_first, ta, tb), np.where(a_first[:, None], wa, wb)
             f2, t2 = np.where(a_first, fb, fa), np.where(a_first, tb, ta)
             window = merge_window * np.exp(log_w - off - f1 / 6.0)
@@ -122,12 +123,3 @@ def paper_lattice_pass(
             t = travel(t, lf, math.log((exit_beads + 1) * d))
             return LatticeResult(r=0.5 - np.arange(k + 1) / k, log_amplitude=lf, time=t, words=w)
     raise AssertionError("unreachable")  # pragma: no cover
-
-
-def _word_le(a, b):
-    lt = np.zeros(len(a), dtype=bool)
-    eq = np.ones(len(a), dtype=bool)
-    for c in range(3):
-        lt |= eq & (a[:, c] < b[:, c])
-        eq &= a[:, c] == b[:, c]
-    return lt | eq

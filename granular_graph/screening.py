@@ -38,7 +38,7 @@ import math
 import os
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 

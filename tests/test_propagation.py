@@ -19,7 +19,7 @@ from granular_graph.solitary import log_wave_speed, striker_amplitude, wave_spee
 from granular_graph.topologies import chain, corner, paper_network, y_merge, y_split
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from strategies import diamonds, paper_networks, scenes, trees  # noqa: E402
+from strategies import diamonds, scenes, trees  # noqa: E402
 
 D = DEFAULT_BEAD.diameter
 PROPERTY = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])

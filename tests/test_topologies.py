@@ -1,6 +1,5 @@
 """Builders (geometry closes, the seed's paper network), scene specs and TOML files."""
 
-import math
 from collections import Counter
 
 import networkx as nx

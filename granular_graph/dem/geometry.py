@@ -271,7 +271,6 @@ def build_model(
         axis = _unit(*L.vector(*e))
         idx = [B.add(xy, L.edge_bead[e], ("chain", e, k), axis) for k, xy in enumerate(L.chain_beads(*e))]
         chain_beads[e] = np.array(idx, dtype=np.int64)
-    n_graph = len(B.pos)
     backing = []  # (bead index, unit normal into the bead) of corner backings and sensor walls
     for n in L.order:
         if L.kind[n] == "corner" and corner_backing:
@@ -358,7 +357,6 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
     beads = B.bead
     radius = np.array([b.radius for b in beads])
     mass = np.array([b.mass for b in beads])
-    n = len(beads)
     model_labels = tuple(B.label)
     pairs = {tuple(sorted(p)) for p in topo_pairs}
     tree = cKDTree(pos)

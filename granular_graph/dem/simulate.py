@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from ..errors import ExcitationError, GranularGraphError
+from ..errors import GranularGraphError
 from ..materials import VEROCLEAR, Bead, Material
 from ..propagation import propagate
 from ..solitary import peak_particle_velocity, pulse_duration, wave_speed

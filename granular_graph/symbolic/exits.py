@@ -51,7 +51,6 @@ Examples
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections import Counter
 from dataclasses import dataclass, field
@@ -64,9 +63,9 @@ from ..coefficients import log_prefactor
 from ..errors import GranularGraphError
 from ..network import validated_layout
 from ..propagation import _compile, propagate
-from .collisions import corner_coefficient, cos_form, merge_coefficient, split_coefficients
+from .collisions import corner_coefficient, merge_coefficient, split_coefficients
 from .numeric import to_numeric
-from .symbols import F_I, T_C, T_M, T_S, angle_symbol, mass_symbol, prefactor_symbol
+from .symbols import F_I, angle_symbol, mass_symbol, prefactor_symbol
 
 __all__ = ["ExitForm", "ExitForms", "exit_forms"]
 

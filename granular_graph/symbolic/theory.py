@@ -148,7 +148,7 @@ def _general() -> list:
     out.append(f"**Assumption.** {col.SPLIT_ASSUMPTION}")
     out.append("")
     d = col.general_split(2)
-    th, mu = d.symbols["theta"], d.symbols["mass"]
+    mu = d.symbols["mass"]
     out.append(
         "In units of the incident's mass and velocity $(1, 0)$, with branch $j$ at signed bend $\\theta_j$, "
         "mass ratio $\\mu_j = m_j/m_i$ and impulse $J_j$ (so $V_j = J_j/\\mu_j$ and the incident keeps "

@@ -125,7 +125,6 @@ def run(quick: bool = False, only=None) -> dict:
         for level, options in DEM_LEVELS.items():
             dem[level], _ = timed(lambda: simulate(G, exit="extend", extension_beads=5, **options))
         ref = cross_validate(G, dem=dem["DEM 3d rk4 fine"])
-        t0 = ref.dem.source_time()
         ref_amp = {r["node"]: r["amplitude_dem"] for r in ref.exits}
         ref_time = {r["node"]: r["time_dem"] for r in ref.exits}
         f_i = ref.analytic.incident[next(iter(ref.analytic.incident))][0]

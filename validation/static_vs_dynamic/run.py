@@ -17,8 +17,6 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
-
 from granular_graph.dem import simulate
 from granular_graph.dem.analysis import chain_amplitude, exit_amplitude, middle_amplitudes
 from granular_graph.propagation import propagate
