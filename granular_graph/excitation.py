@@ -1,0 +1,138 @@
+"""Which pulse every source of a scene launches, and when: the one excitation resolver.
+
+Contract
+--------
+:func:`resolve_excitation` answers, for every ``source`` node of a scene, the
+incident particle force (N), the striker velocity that launches it (m/s) and
+the time (s) the pulse leaves the source bead.  The analytic pass, the batched
+pass, the lattice pass, the DEM geometry and :func:`~granular_graph.dem.simulate`
+all ask it, so the precedence below is written once:
+
+1. ``amplitude=`` or ``striker_velocity=`` given to the call: every source,
+   overriding the sources' own;
+2. else the source's own ``amplitude`` (N) or ``striker_velocity`` (m/s);
+3. else :data:`DEFAULT_STRIKER_VELOCITY`, the seed's 0.44 m/s striker.
+
+A striker velocity converts to an amplitude with
+:func:`~granular_graph.solitary.striker_amplitude` on the bead of the
+source's chain; an amplitude converts back with the exact inverse
+(:func:`striker_velocity_for`), so a DEM striker launches the pulse the pass
+was asked for.  The time is the source's ``time`` attribute (default 0).
+
+Examples
+--------
+>>> from granular_graph.topologies import y_split
+>>> exc = resolve_excitation(y_split(35.0))
+>>> [(s, round(e.amplitude, 2), e.striker_velocity, e.time) for s, e in exc.items()]
+[('source', 49.32, 0.44, 0.0)]
+>>> round(resolve_excitation(y_split(35.0), amplitude=10.0)["source"].striker_velocity, 4)
+0.1233
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+
+from .contact import HERTZ
+from .materials import DEFAULT_BEAD, Bead
+from .network import check_excitation
+from .solitary import striker_amplitude
+
+__all__ = ["DEFAULT_STRIKER_VELOCITY", "Excitation", "resolve_excitation", "resolve_source", "striker_velocity_for"]
+
+DEFAULT_STRIKER_VELOCITY = 0.44
+"""m/s: the seed's striker, used when neither the call nor a source sets an excitation."""
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """The pulse one source launches.
+
+    Attributes
+    ----------
+    amplitude : float
+        Incident particle force (N).
+    striker_velocity : float
+        Velocity (m/s) of a striker like the chain's beads that launches it.
+    time : float
+        When the pulse leaves the source bead (s).
+    given : str
+        What fixed it: ``"amplitude"`` or ``"striker_velocity"`` (from the call or
+        the source) or ``"default"``.
+    """
+
+    amplitude: float
+    striker_velocity: float
+    time: float
+    given: str
+
+
+def striker_velocity_for(bead: Bead, amplitude: float) -> float:
+    """Striker velocity (m/s) that launches ``amplitude`` (N): the inverse of ``striker_amplitude``.
+
+    The collision model gives ``F`` proportional to ``v**HERTZ.amplitude_exponent``
+    exactly, so one evaluation at 1 m/s inverts it.
+
+    Examples
+    --------
+    >>> round(striker_velocity_for(DEFAULT_BEAD, striker_amplitude(DEFAULT_BEAD, 0.3)), 12)
+    0.3
+    """
+    return (amplitude / striker_amplitude(bead, 1.0)) ** (1.0 / HERTZ.amplitude_exponent)
+
+
+def resolve_source(bead: Bead, own_amplitude=None, own_velocity=None, time=0.0, *,
+                   amplitude=None, striker_velocity=None) -> Excitation:
+    """Resolve one source from its own attributes and the call's overrides (see the module docstring).
+
+    Parameters
+    ----------
+    bead : Bead
+        The bead of the source's chain (what the striker hits).
+    own_amplitude, own_velocity : float, optional
+        The source's ``amplitude`` (N) / ``striker_velocity`` (m/s) attributes.
+    time : float
+        The source's ``time`` (s).
+    amplitude, striker_velocity : float, optional
+        The call's overrides.
+    """
+    if amplitude is not None or striker_velocity is not None:
+        own_amplitude, own_velocity = amplitude, striker_velocity
+    if own_amplitude is not None:
+        f = float(own_amplitude)
+        return Excitation(f, striker_velocity_for(bead, f), float(time), "amplitude")
+    given = "default" if own_velocity is None else "striker_velocity"
+    v = DEFAULT_STRIKER_VELOCITY if own_velocity is None else float(own_velocity)
+    return Excitation(float(striker_amplitude(bead, v)), v, float(time), given)
+
+
+def resolve_excitation(G: nx.DiGraph, *, amplitude: float | None = None,
+                       striker_velocity: float | None = None) -> dict:
+    """The pulse every source of ``G`` launches: ``source -> Excitation``, in node order.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph
+        A scene; its sources' ``amplitude`` / ``striker_velocity`` / ``time`` are read
+        (validate it first: this only checks the call's own values).
+    amplitude, striker_velocity : float, optional
+        Override every source's excitation (give at most one).
+
+    Raises
+    ------
+    ExcitationError
+        If both overrides are given or one is not a finite number > 0.
+    """
+    check_excitation("resolve_excitation", amplitude=amplitude, striker_velocity=striker_velocity)
+    default = G.graph.get("bead", DEFAULT_BEAD)
+    out = {}
+    for s, data in G.nodes(data=True):
+        if data.get("kind") != "source":
+            continue
+        child = next(iter(G.successors(s)))
+        bead = G.edges[s, child].get("bead", default)
+        out[s] = resolve_source(bead, data.get("amplitude"), data.get("striker_velocity"), data.get("time", 0.0),
+                                amplitude=amplitude, striker_velocity=striker_velocity)
+    return out
