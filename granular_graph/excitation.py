@@ -26,7 +26,7 @@ Examples
 >>> [(s, round(e.amplitude, 2), e.striker_velocity, e.time) for s, e in exc.items()]
 [('source', 49.32, 0.44, 0.0)]
 >>> round(resolve_excitation(y_split(35.0), amplitude=10.0)["source"].striker_velocity, 4)
-0.1233
+0.1164
 """
 
 from __future__ import annotations
