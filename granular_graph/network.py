@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
 
 import networkx as nx
 
@@ -69,6 +70,9 @@ from .materials import DEFAULT_BEAD, Bead
 
 __all__ = [
     "KINDS",
+    "NODE_KINDS",
+    "NodeKind",
+    "kind_for",
     "EXCITATION_KEYS",
     "validate",
     "graph_bead",
@@ -85,36 +89,67 @@ __all__ = [
     "validated_layout",
 ]
 
-KINDS = ("source", "split", "corner", "merge", "exit")
-EXCITATION_KEYS = ("amplitude", "striker_velocity")
+@dataclass(frozen=True)
+class NodeKind:
+    """One row of the kind table: a node kind, its degree rule and its role in the passes.
 
-_DEGREES = {
-    "source": "in 0 and out 1",
-    "split": "in 1 and out >= 2",
-    "corner": "in 1 and out 1",
-    "merge": "in >= 2 and out 1",
-    "exit": "in 1 and out 0",
-}
+    Attributes
+    ----------
+    name : str
+        The ``kind`` attribute value.
+    n_in, n_out : tuple of (int, int or None)
+        Allowed in- and out-degree, ``(low, high)``; ``high`` None is unbounded.
+    role : str
+        The compiled record the kind becomes (:mod:`granular_graph.compile`):
+        ``"source"``, ``"fan_out"`` (one chain in, k >= 1 out: a corner is the
+        one-branch fan-out), ``"merge"`` or ``"exit"``.
+    bent : bool
+        The kind must bend (a corner of no bend is one chain).
+    """
+
+    name: str
+    n_in: tuple
+    n_out: tuple
+    role: str
+    bent: bool = False
+
+    def fits(self, n_in: int, n_out: int) -> bool:
+        """Whether the degrees ``(n_in, n_out)`` are allowed for this kind."""
+        return all(lo <= n and (hi is None or n <= hi) for n, (lo, hi) in ((n_in, self.n_in), (n_out, self.n_out)))
+
+    @property
+    def degrees(self) -> str:
+        """The degree rule in words, e.g. ``'in 1 and out >= 2'``."""
+        def rule(lo, hi):
+            return f"{lo}" if hi == lo else f">= {lo}" if hi is None else f"{lo}..{hi}"
+        return f"in {rule(*self.n_in)} and out {rule(*self.n_out)}"
+
+
+NODE_KINDS = {k.name: k for k in (
+    NodeKind("source", (0, 0), (1, 1), "source"),
+    NodeKind("split", (1, 1), (2, None), "fan_out"),
+    NodeKind("corner", (1, 1), (1, 1), "fan_out", bent=True),
+    NodeKind("merge", (2, None), (1, 1), "merge"),
+    NodeKind("exit", (1, 1), (0, 0), "exit"),
+)}
+"""The one table of node kinds: degree rules for :func:`validate` and ``orient``, roles for the compiler."""
+
+KINDS = tuple(NODE_KINDS)
+EXCITATION_KEYS = ("amplitude", "striker_velocity")
 
 _ANGLE_EPS = 1e-9  # rad: a bend below this is "no bend", one within it of 90 deg is "90 deg"
 _CLEARANCE_RTOL = 1e-9
 
 
-def _kind_fits(kind: str, n_in: int, n_out: int) -> bool:
-    return {
-        "source": n_in == 0 and n_out == 1,
-        "split": n_in == 1 and n_out >= 2,
-        "corner": n_in == 1 and n_out == 1,
-        "merge": n_in >= 2 and n_out == 1,
-        "exit": n_in == 1 and n_out == 0,
-    }[kind]
+def kind_for(n_in: int, n_out: int) -> str | None:
+    """The kind whose degree rule ``(n_in, n_out)`` fits, None if none does (corner before split: none overlap).
 
-
-def _kind_for(n_in: int, n_out: int) -> str:
-    for kind in KINDS:
-        if _kind_fits(kind, n_in, n_out):
-            return kind
-    return "none (no kind has this degree)"
+    Examples
+    --------
+    >>> kind_for(1, 3), kind_for(2, 1), kind_for(0, 2)
+    ('split', 'merge', None)
+    """
+    return next((k.name for k in NODE_KINDS.values() if k.fits(n_in, n_out)), None)
 
 
 def graph_bead(G: nx.DiGraph) -> Bead:
@@ -317,7 +352,7 @@ def _check_closure(L: Layout, u, v, rtol: float) -> None:
 
 def _check_bends(L: Layout, n, kind, angles: dict) -> None:
     for edge, angle in angles.items():
-        if kind == "corner" and angle < _ANGLE_EPS:
+        if NODE_KINDS[kind].bent and angle < _ANGLE_EPS:
             a, c = L.pred[n][0], L.succ[n][0]
             raise BendAngleError(
                 f"corner {n!r} has a bend of 0 degrees between {a!r} -> {n!r} and {n!r} -> {c!r}; "
@@ -469,10 +504,11 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
             )
     for n in L.order:
         kind, n_in, n_out = L.kind[n], len(L.pred[n]), len(L.succ[n])
-        if not _kind_fits(kind, n_in, n_out):
+        if not NODE_KINDS[kind].fits(n_in, n_out):
             raise NodeKindError(
                 f"node {n!r} is a {kind} with in-degree {n_in} and out-degree {n_out}; "
-                f"a {kind} needs {_DEGREES[kind]} (this degree fits: {_kind_for(n_in, n_out)})"
+                f"a {kind} needs {NODE_KINDS[kind].degrees} "
+                f"(this degree fits: {kind_for(n_in, n_out) or 'none (no kind has this degree)'})"
             )
     for e in L.n_beads:
         _check_closure(L, *e, length_rtol)
