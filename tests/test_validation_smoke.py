@@ -1,15 +1,14 @@
 """Fast versions of the paper reproductions in validation/ (the full runs live there)."""
 
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from validation_cases import load  # noqa: E402
-
-campaign = load("table1").campaign
+from validation.coefficients_vs_angle import run as coefficients_vs_angle
+from validation.exit_profiles import run as exit_profiles
+from validation.speed_accuracy import run as speed_accuracy
+from validation.static_vs_dynamic import run as static_vs_dynamic
+from validation.table1.run import campaign
 
 
 @pytest.fixture(scope="module")
@@ -47,20 +46,20 @@ def test_mirror_exits_of_the_dem_networks_are_equal(long_branch):
 
 
 def test_energy_coefficient_of_the_middle_exit_at_35_degrees_matches_seed_eq_te():
-    te_middle, te_side = load("coefficients_vs_angle").energy_coefficients(35.0, range(1, 5))
+    te_middle, te_side = coefficients_vs_angle.energy_coefficients(35.0, range(1, 5))
     assert te_middle == pytest.approx(0.5608, rel=0.03)  # 16 cos^4 / (1 + 2 cos^2)^3 at 35 degrees
     assert te_side == pytest.approx(0.3283, rel=0.08)  # 4 cos^4 / (1 + 2 cos^2)^2
 
 
 def test_static_even_split_is_the_seeds_eq_static():
-    static_middle = load("static_vs_dynamic").static_middle
+    static_middle = static_vs_dynamic.static_middle
     # references computed independently from the seed's factorial forms
     assert [static_middle(n) for n in range(1, 7)] == [0.5, 0.5, 0.375, 0.375, 0.3125, 0.3125]
     assert static_middle(40) == pytest.approx(0.1253706876, rel=1e-9)
 
 
 def test_granular_network_mitigates_faster_than_the_static_split():
-    result = load("static_vs_dynamic").run(quick=True)
+    result = static_vs_dynamic.run(quick=True)
     static = {row["levels"]: row["static_middle"] for row in result["theory"]}
     qp = {row["levels"]: row["quasi_particle_middle"] for row in result["theory"]}
     assert qp[20] < 0.01 * static[20]  # exponential against a power law
@@ -70,7 +69,7 @@ def test_granular_network_mitigates_faster_than_the_static_split():
 
 
 def test_exit_profiles_show_the_leading_pulse_and_its_trailing_train():
-    result = load("exit_profiles").run(quick=True)
+    result = exit_profiles.run(quick=True)
     n2 = result["networks"][1]
     assert n2["levels"] == 2 and n2["leading_normalised"][1] == 1.0
     # side / middle of N = 2: the quasi-particle T_C / T_M = 0.526; the DEM within 5 %
@@ -79,7 +78,7 @@ def test_exit_profiles_show_the_leading_pulse_and_its_trailing_train():
 
 
 def test_fidelity_ladder_errors_shrink_towards_the_reference():
-    result = load("speed_accuracy").run(only=["Y-split"])
+    result = speed_accuracy.run(only=["Y-split"])
     err = {r["level"]: r["amp_err_max"] for r in result["rows"]}
     assert err["DEM 3d rk4 fine"] == 0.0  # the reference itself
     assert err["DEM 3d verlet"] < 1e-3
@@ -90,7 +89,7 @@ def test_fidelity_ladder_errors_shrink_towards_the_reference():
 def test_general_junctions_agree_with_the_dem():
     """The asymmetric split and the steel -> aluminium corner of the ladder, leading pass
     against the DEM reference (measured: 0.5 % and 5.2 %)."""
-    result = load("speed_accuracy").run(only=["asymmetric split", "mixed-material corner"])
+    result = speed_accuracy.run(only=["asymmetric split", "mixed-material corner"])
     err = {(r["scene"], r["level"]): r["amp_err_max"] for r in result["rows"]}
     assert err["asymmetric split", "leading pass"] < 0.02
     assert err["mixed-material corner", "leading pass"] < 0.08

@@ -1,8 +1,10 @@
 """Regenerate docs/validation.md and its figures from the validation cases.
 
 Run:  python validation/report.py [--quick] [--case NAME ...]
+      (or ``granular-graph validate``, or ``python -m validation.report`` from the repository root)
 
-Every case folder holds a ``run.py`` with ``run(quick) -> dict``,
+Every case folder is a subpackage whose ``run`` module (``validation.<case>.run``) has
+``run(quick) -> dict``,
 ``figures(result, outdir) -> [paths]`` and ``summary(result) -> markdown``.
 ``--quick`` runs every case at reduced size (a few minutes in all); without it
 the full campaign runs.  The report lists, per case, its summary table, its
@@ -12,7 +14,7 @@ figures (docs/figures/*.png) and how long it took.
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
 import platform
 import sys
 import time
@@ -21,6 +23,11 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 DOCS = HERE.parent / "docs"
+
+if not __package__:
+    # Run as a script: its folder, not the repository root, is on sys.path; the cases are
+    # imported as the package they are (validation.<case>.run).
+    sys.path.insert(0, str(HERE.parent))
 
 CASES = {
     "table1": "The seed's Table 1: N0 and xi0 from our DEM",
@@ -32,11 +39,8 @@ CASES = {
 
 
 def load(case: str):
-    path = HERE / case / "run.py"
-    spec = importlib.util.spec_from_file_location(f"validation_{case}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The module ``validation.<case>.run`` of one case (a key of :data:`CASES`)."""
+    return importlib.import_module(f"validation.{case}.run")
 
 
 def _sections(text: str) -> dict:

@@ -1,0 +1,1 @@
+"""Timings of the analytic pass, the batch, screening, the DEM and the derivations."""

@@ -1,0 +1,1 @@
+"""Transmission and energy coefficients against the junction angle (``run.py``)."""

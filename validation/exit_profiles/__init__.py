@@ -1,0 +1,1 @@
+"""Exit force profiles of the short-branch networks (``run.py``)."""

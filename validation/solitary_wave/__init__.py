@@ -1,0 +1,1 @@
+"""Independent measurement of the discrete solitary wave's constants (``measure.py``)."""

@@ -1,0 +1,1 @@
+"""The fidelity ladder: cost and error of every model level (``run.py``)."""
