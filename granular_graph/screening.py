@@ -43,6 +43,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import GranularGraphError, SceneError
+from .scenefile import load_sweep  # the sweep-file reader lives with the scene files; re-exported
 
 __all__ = ["OBJECTIVES", "screen", "design_grid", "design_key", "evaluate_designs", "load_sweep", "grid_values"]
 
@@ -324,47 +325,3 @@ def screen(
     frame = pd.DataFrame([rows[k] for k in keys])
     names = list(designs[0])
     return frame[names + ["objective", "key"]]
-
-
-def load_sweep(path: str | Path) -> tuple[dict, dict | list, str]:
-    """Read a sweep file (TOML): ``scene`` (a scene file path) or an inline scene, ``[vary]``, ``[objective]``.
-
-    Returns
-    -------
-    (base spec, vary, objective name)
-    """
-    import tomllib
-
-    p = Path(path)
-    try:
-        spec = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise SceneError(f"sweep file {str(p)!r}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
-    for key in spec:
-        if key not in ("scene", "network", "nodes", "edges", "bead", "source", "vary", "objective", "name"):
-            raise SceneError(f"sweep file {str(p)!r}: {key}: unknown key; valid: scene, network, bead, source, "
-                             "vary, objective")
-    if "vary" not in spec:
-        raise SceneError(f"sweep file {str(p)!r}: [vary] is missing")
-    obj = spec.get("objective", {"name": "max_exit_amplitude"})
-    if not isinstance(obj, dict) or set(obj) - {"name"} or "name" not in obj:
-        raise SceneError(f"sweep file {str(p)!r}: [objective] takes name = one of {', '.join(OBJECTIVES)}")
-    if obj["name"] not in OBJECTIVES:
-        raise SceneError(f"sweep file {str(p)!r}: objective.name = {obj['name']!r} is unknown; valid: "
-                         f"{', '.join(OBJECTIVES)}")
-    if "scene" in spec:
-        scene_path = (p.parent / spec["scene"]) if not Path(spec["scene"]).is_absolute() else Path(spec["scene"])
-        try:
-            base = tomllib.loads(scene_path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise SceneError(f"sweep file {str(p)!r}: scene = {spec['scene']!r}: {exc.strerror or exc}") from None
-    else:
-        base = {k: v for k, v in spec.items() if k not in ("vary", "objective", "scene")}
-    vary = spec["vary"]
-    if not isinstance(vary, dict) or not vary:
-        raise SceneError(f"sweep file {str(p)!r}: [vary] must name at least one parameter")
-    for name, values in vary.items():
-        grid_values(name, values)
-    return base, vary, obj["name"]
