@@ -15,9 +15,8 @@ from hypothesis import strategies as st
 
 from granular_graph.materials import DEFAULT_BEAD
 from granular_graph.network import validate
-from granular_graph.topologies import paper_network
+from granular_graph.topologies import add_chain, paper_network
 
-D = DEFAULT_BEAD.diameter
 beads = st.integers(min_value=1, max_value=30)
 
 
@@ -33,11 +32,8 @@ class _Builder:
         return n
 
     def chain(self, u, heading, n_beads, kind):
-        x, y = self.G.nodes[u]["pos"]
-        length = (n_beads + 1) * D
-        v = self.node(kind, (x + length * math.cos(heading), y + length * math.sin(heading)))
-        self.G.add_edge(u, v, n_beads=n_beads)
-        return v
+        self.count += 1
+        return add_chain(self.G, u, heading, n_beads, kind, node=f"{kind}{self.count}")
 
 
 @st.composite

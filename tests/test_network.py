@@ -20,7 +20,7 @@ from granular_graph.errors import (
 )
 from granular_graph.materials import DEFAULT_BEAD, VEROCLEAR, Bead
 from granular_graph.network import junction_angles, validate
-from granular_graph.topologies import chain, corner, paper_network, y_split
+from granular_graph.topologies import add_chain, chain, corner, paper_network, y_split
 
 D = DEFAULT_BEAD.diameter
 
@@ -28,8 +28,7 @@ D = DEFAULT_BEAD.diameter
 def straight():
     G = nx.DiGraph()
     G.add_node("s", kind="source", pos=(0.0, 0.0))
-    G.add_node("e", kind="exit", pos=(11 * D, 0.0))
-    G.add_edge("s", "e", n_beads=10)
+    add_chain(G, "s", 0.0, 10, "exit", node="e")
     return G
 
 
@@ -116,9 +115,7 @@ def test_closure_uses_junction_radii_for_mixed_beads():
 def test_corner_without_a_bend_is_refused():
     G = nx.DiGraph()
     G.add_node("s", kind="source", pos=(0.0, 0.0))
-    G.add_node("c", kind="corner", pos=(5 * D, 0.0))
-    G.add_node("e", kind="exit", pos=(10 * D, 0.0))
-    G.add_edges_from([("s", "c"), ("c", "e")], n_beads=4)
+    add_chain(G, add_chain(G, "s", 0.0, 4, "corner", node="c"), 0.0, 4, "exit", node="e")
     with pytest.raises(BendAngleError, match=r"corner 'c' has a bend of 0 degrees"):
         validate(G)
 
@@ -126,9 +123,8 @@ def test_corner_without_a_bend_is_refused():
 @pytest.mark.parametrize("bend_deg", [90.0, 120.0])
 def test_bend_of_90_degrees_or_more_is_refused(bend_deg):
     G = corner(40.0, 5, 5)
-    cx, cy = G.nodes["corner"]["pos"]
-    a = math.radians(bend_deg)
-    G.nodes["exit"]["pos"] = (cx + 6 * D * math.cos(a), cy + 6 * D * math.sin(a))
+    G.remove_node("exit")
+    add_chain(G, "corner", math.radians(bend_deg), 5, "exit", node="exit")
     with pytest.raises(BendAngleError, match=r"corner 'corner': chain 'corner' -> 'exit' bends by"):
         validate(G)
 
@@ -149,8 +145,7 @@ def test_source_with_no_outgoing_chain_is_refused():
 def test_exit_unreachable_from_every_source_is_refused():
     G = straight()
     G.add_node("c", kind="corner", pos=(0.0, 1.0))
-    G.add_node("e2", kind="exit", pos=(6 * D, 1.0))
-    G.add_edge("c", "e2", n_beads=5)
+    add_chain(G, "c", 0.0, 5, "exit", node="e2")
     with pytest.raises(UnreachableExitError, match=r"exit 'e2' is unreachable from every source.*'c'"):
         validate(G)
 

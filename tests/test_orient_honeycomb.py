@@ -5,7 +5,7 @@ import pytest
 
 from granular_graph.errors import GranularGraphError
 from granular_graph.propagation import propagate
-from granular_graph.topologies import focusing, from_spec, honeycomb, orient, paper_network
+from granular_graph.topologies import add_chain, focusing, from_spec, honeycomb, orient, paper_network
 
 
 def undirected(G):
@@ -84,11 +84,9 @@ def test_orient_refuses_a_source_with_two_chains_and_a_crossing_junction():
     import math
 
     X = nx.Graph()
-    d = 0.0095
     X.add_node("c", pos=(0.0, 0.0))
     for name, angle in {"a": 160.0, "b": 200.0, "e": 20.0, "f": -20.0}.items():
-        X.add_node(name, pos=(11 * d * math.cos(math.radians(angle)), 11 * d * math.sin(math.radians(angle))))
-        X.add_edge(name, "c", n_beads=10)
+        add_chain(X, "c", math.radians(angle), 10, node=name)
     with pytest.raises(GranularGraphError, match="node 'c': first pulses arrive by 2 chains and leave by 2"):
         orient(X, ["a", "b"])
 

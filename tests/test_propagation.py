@@ -16,7 +16,7 @@ from granular_graph.materials import DEFAULT_BEAD
 from granular_graph.network import validate
 from granular_graph.propagation import compile_scene, propagate
 from granular_graph.solitary import log_wave_speed, striker_amplitude, wave_speed
-from granular_graph.topologies import chain, corner, paper_network, y_merge, y_split
+from granular_graph.topologies import add_chain, chain, corner, paper_network, y_merge, y_split
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from strategies import diamonds, scenes, trees  # noqa: E402
@@ -198,26 +198,17 @@ def star(kind, angles, *, n_beads=10, bead=None, beads=None, junction_bead=None,
     jb = junction_bead or DEFAULT_BEAD
     G = nx.DiGraph(bead=jb)
     G.add_node("j", kind=kind, pos=(0.0, 0.0))
-    sign = 1.0 if kind == "split" else -1.0
     far = far_beads or [n_beads] * len(angles)
+    split = kind == "split"
     for q, (t, nb) in enumerate(zip(angles, far)):
         b = beads[q] if beads is not None else (bead or jb)
-        length = jb.radius * 2 + nb * b.diameter if nb else 2 * jb.radius
-        pos = (sign * length * math.cos(t), sign * length * math.sin(t) * (1 if kind == "split" else -1))
-        name = f"x{q}"
-        if kind == "split":
-            G.add_node(name, kind="exit", pos=pos)
-            G.add_edge("j", name, n_beads=nb, bead=b)
-        else:
-            G.add_node(name, kind="source", pos=pos, **({} if amplitude is None else {"amplitude": amplitude}))
-            G.add_edge(name, "j", n_beads=nb, bead=b)
-    end = (11 * jb.diameter, 0.0)
-    if kind == "split":
-        G.add_node("s", kind="source", pos=(-end[0], 0.0))
-        G.add_edge("s", "j", n_beads=10)
+        # A merge's feed at angle t sits back along it: its chain arrives heading -t.
+        add_chain(G, "j", t if split else math.pi - t, nb, "exit" if split else "source", bead=b, node=f"x{q}",
+                  incoming=not split, attrs=None if split or amplitude is None else {"amplitude": amplitude})
+    if split:
+        add_chain(G, "j", math.pi, 10, "source", node="s", incoming=True)
     else:
-        G.add_node("e", kind="exit", pos=end)
-        G.add_edge("j", "e", n_beads=10)
+        add_chain(G, "j", 0.0, 10, "exit", node="e")
     return G
 
 
@@ -253,12 +244,10 @@ def test_corner_into_a_chain_of_other_beads_follows_the_elastic_collision_and_v_
     glass = Bead(Material("glass", density=2500.0, youngs_modulus=63e9, poisson_ratio=0.2), 0.006)
     a = math.radians(40.0)
     G = nx.DiGraph(bead=DEFAULT_BEAD)
-    G.add_node("s", kind="source", pos=(-11 * D, 0.0))
     G.add_node("c", kind="corner", pos=(0.0, 0.0))
-    length = D + 10 * glass.diameter
-    G.add_node("e", kind="exit", pos=(length * math.cos(a), length * math.sin(a)))
-    G.add_edge("s", "c", n_beads=10)
-    G.add_edge("c", "e", n_beads=10, bead=glass)
+    add_chain(G, "c", math.pi, 10, "source", node="s", incoming=True)
+    add_chain(G, "c", a, 10, "exit", bead=glass, node="e")
+    length = D + 10 * glass.diameter  # R_c + 10 D_glass + R_e
     row = propagate(G, amplitude=48.7).exit("e")
     # Textbook elastic collision of two free hard spheres along the line of centres.
     m_i, m_t = effective_mass(DEFAULT_BEAD), effective_mass(glass)
@@ -292,11 +281,7 @@ def asymmetric_trees(draw, max_depth=3):
 
     def grow(u, heading, depth):
         count[0] += 1
-        v = f"n{count[0]}"
-        x, y = G.nodes[u]["pos"]
-        nb = draw(st.integers(1, 20))
-        G.add_node(v, pos=(x + (nb + 1) * D * math.cos(heading), y + (nb + 1) * D * math.sin(heading)))
-        G.add_edge(u, v, n_beads=nb)
+        v = add_chain(G, u, heading, draw(st.integers(1, 20)), node=f"n{count[0]}")
         choice = "exit" if depth >= max_depth else draw(st.sampled_from(["exit", "corner", "split2", "split3"]))
         G.nodes[v]["kind"] = "split" if choice.startswith("split") else choice
         if choice == "corner":

@@ -1,14 +1,25 @@
 """Builders (geometry closes, the seed's paper network), scene specs and TOML files."""
 
+import math
 from collections import Counter
 
 import networkx as nx
 import pytest
 
 from granular_graph.errors import ClearanceError, GranularGraphError, SceneError
-from granular_graph.materials import DEFAULT_BEAD, VEROCLEAR
-from granular_graph.network import Layout
-from granular_graph.topologies import BUILDERS, chain, corner, from_spec, load_scene, paper_network, y_merge, y_split
+from granular_graph.materials import DEFAULT_BEAD, VEROCLEAR, Bead
+from granular_graph.network import Layout, validate
+from granular_graph.topologies import (
+    BUILDERS,
+    add_chain,
+    chain,
+    corner,
+    from_spec,
+    load_scene,
+    paper_network,
+    y_merge,
+    y_split,
+)
 
 D = DEFAULT_BEAD.diameter
 
@@ -155,3 +166,65 @@ def test_every_builder_is_reachable_from_a_scene():
     for name in BUILDERS:
         spec = {"network": {"builder": name, **({"levels": 2} if name == "paper_network" else {})}}
         assert from_spec(spec).number_of_nodes() >= 2
+
+
+def test_the_facade_re_exports_the_builders_orient_and_scene_files_from_their_modules():
+    import granular_graph.builders as builders
+    import granular_graph.orient as orient
+    import granular_graph.scenefile as scenefile
+    import granular_graph.screening as screening
+    import granular_graph.topologies as topologies
+
+    assert topologies.__all__ == ["chain", "corner", "y_split", "y_merge", "paper_network", "honeycomb", "focusing",
+                                  "orient", "assign_beads", "BUILDERS", "from_spec", "load_scene", "add_chain"]
+    for name in topologies.__all__:
+        home = next(m for m in (builders, orient, scenefile) if name in m.__all__)
+        assert getattr(topologies, name) is getattr(home, name), name
+    assert screening.load_sweep is scenefile.load_sweep
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 37.0, 90.0, 180.0, -135.0])
+def test_add_chain_places_the_junction_at_the_closing_distance_along_the_heading(heading_deg):
+    G = nx.DiGraph()
+    G.add_node("s", kind="source", pos=(0.01, -0.02))
+    e = add_chain(G, "s", math.radians(heading_deg), 7, "exit")
+    (x0, y0), (x, y) = G.nodes["s"]["pos"], G.nodes[e]["pos"]
+    assert math.hypot(x - x0, y - y0) == pytest.approx(8 * D, rel=1e-15)
+    assert math.atan2(y - y0, x - x0) == pytest.approx(math.atan2(math.sin(math.radians(heading_deg)),
+                                                                   math.cos(math.radians(heading_deg))), abs=1e-15)
+    assert list(G.edges(data=True)) == [("s", e, {"n_beads": 7})] and G.nodes[e]["kind"] == "exit"
+    assert validate(G) is G
+
+
+def test_add_chain_on_the_axes_stays_exactly_on_them():
+    G = nx.DiGraph()
+    G.add_node("c", kind="corner", pos=(0.0, 0.0))
+    assert G.nodes[add_chain(G, "c", math.pi, 10, "source", node="s", incoming=True)]["pos"] == (-11 * D, 0.0)
+    assert G.nodes[add_chain(G, "c", -math.pi / 2, 3, "exit", node="e")]["pos"] == (0.0, -4 * D)
+    assert set(G.edges) == {("s", "c"), ("c", "e")}
+
+
+def test_add_chain_closes_chains_of_mixed_beads_with_the_junction_radii():
+    small, big = Bead(VEROCLEAR, 0.004), Bead(DEFAULT_BEAD.material, 2 * D)
+    G = nx.DiGraph()
+    G.add_node("s", kind="source", pos=(0.0, 0.0))
+    c = add_chain(G, "s", 0.0, 10, "corner", bead=small, junction_bead=big)
+    e = add_chain(G, c, math.radians(50.0), 4, "exit", attrs={"r": 0.0})
+    assert G.nodes[c]["pos"][0] == pytest.approx(D / 2 + 10 * small.diameter + D, rel=1e-15)  # R_s + 10 d + R_c
+    assert G.edges["s", c]["bead"] == small and G.nodes[c]["bead"] == big and G.nodes[e]["r"] == 0.0
+    assert validate(G) is G
+
+
+def test_add_chain_names_what_is_wrong():
+    G = chain(3)
+    with pytest.raises(GranularGraphError, match=r"add_chain: 'nowhere' is not a node with a 'pos'"):
+        add_chain(G, "nowhere", 0.0, 3, "exit")
+    with pytest.raises(GranularGraphError, match=r"add_chain: 'exit' is already a node"):
+        add_chain(G, "source", 0.0, 3, "exit", node="exit")
+    with pytest.raises(GranularGraphError, match=r"add_chain: kind 'sink' is not one of source, split"):
+        add_chain(G, "exit", 0.0, 3, "sink")
+    with pytest.raises(GranularGraphError, match=r"n_beads must be an integer >= 0, got -1"):
+        add_chain(G, "exit", 0.0, -1, "exit")
+    with pytest.raises(GranularGraphError, match=r"heading must be a finite angle"):
+        add_chain(G, "exit", math.nan, 3, "exit")
+    assert G.number_of_nodes() == 2  # nothing was added by a refused step
