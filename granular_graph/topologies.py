@@ -12,7 +12,8 @@ the module that owns its concern:
 * :mod:`granular_graph.orient` -- :func:`orient`, an undirected layout to the
   DAG of first arrivals;
 * :mod:`granular_graph.scenefile` -- :func:`from_spec` and :func:`load_scene`
-  (scene files), and the sweep-file reader ``load_sweep``.
+  (scene files); the sweep-file reader ``load_sweep`` lives there too, and is
+  re-exported by :mod:`granular_graph.screening`, not here.
 
 Every builder returns a graph that passed :func:`~granular_graph.network.validate`,
 with junction positions (metres) that close exactly:
