@@ -80,6 +80,8 @@ def _parser() -> argparse.ArgumentParser:
     va.add_argument("--quick", action="store_true", help="reduced sizes (minutes, every case)")
     va.add_argument("--case", action="append", metavar="NAME", help="only this case (repeatable)")
     va.add_argument("--docs", metavar="DIR", help="where validation.md and figures/ go (default: docs/)")
+    va.add_argument("--root", metavar="DIR", help="the source checkout holding validation/ (default: found "
+                                                  "from the working directory upwards)")
     return p
 
 
@@ -211,15 +213,51 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
     return "\n".join(lines)
 
 
-def _run_validate(args) -> int:
-    import importlib.util
+def _is_checkout(path: Path) -> bool:
+    """Whether ``path`` is a granular-graph source checkout: validation/report.py beside a
+    pyproject.toml that names this project (not any project's validation/ folder)."""
+    import tomllib
 
-    script = Path(__file__).resolve().parents[1] / "validation" / "report.py"
-    if not script.exists():
-        raise _UsageError("validate needs a source checkout: validation/report.py is not next to the package")
-    spec = importlib.util.spec_from_file_location("granular_graph_validation_report", script)
-    report = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(report)
+    pyproject = path / "pyproject.toml"
+    if not ((path / "validation" / "report.py").is_file() and pyproject.is_file()):
+        return False
+    try:
+        return tomllib.loads(pyproject.read_text()).get("project", {}).get("name") == "granular-graph"
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
+
+
+def _validation_root(root: str | None) -> Path:
+    """The checkout whose validation/ the command runs: ``--root``, else the working directory
+    or the nearest parent that is one, else the checkout an editable install points to.
+
+    The validation package is not installed with granular_graph (a plain ``pip install .``
+    leaves it behind), so it is looked for where the user is, not beside the package.
+    """
+    if root is not None:
+        path = Path(root).expanduser().resolve()
+        if not _is_checkout(path):
+            raise _UsageError(f"--root {root}: not a granular-graph source checkout "
+                              "(no validation/report.py beside its pyproject.toml)")
+        return path
+    cwd = Path.cwd().resolve()
+    for path in (cwd, *cwd.parents, Path(__file__).resolve().parents[1]):
+        if _is_checkout(path):
+            return path
+    raise _UsageError(f"validate needs a source checkout: none at or above {cwd}; run it inside one "
+                      "or give --root DIR")
+
+
+def _run_validate(args) -> int:
+    import importlib
+
+    root = _validation_root(args.root)
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))  # validation/ is a package of the checkout, not of site-packages
+    report = importlib.import_module("validation.report")
+    if Path(report.__file__).resolve().parents[1] != root:
+        raise _UsageError(f"validate: the validation package of {root} is shadowed by "
+                          f"{Path(report.__file__).parent}, imported before it")
     cases = args.case or list(report.CASES)
     for case in cases:
         if case not in report.CASES:

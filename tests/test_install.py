@@ -1,0 +1,116 @@
+"""Installing the package: a plain install followed by an editable one keeps it importable,
+numba's cache stays out of the installed tree, and ``granular-graph validate`` finds the
+source checkout it is run in however the package was installed."""
+
+import os
+import shutil
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+from granular_graph.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def fake_checkout(path: Path) -> Path:
+    """A checkout whose validation/report.py writes a marker instead of running cases."""
+    (path / "validation").mkdir(parents=True)
+    (path / "pyproject.toml").write_text('[project]\nname = "granular-graph"\n')
+    (path / "validation" / "__init__.py").write_text("")
+    (path / "validation" / "report.py").write_text(
+        "from pathlib import Path\n"
+        "CASES = {'fake': 'A fake case'}\n"
+        "DOCS = Path(__file__).resolve().parents[1] / 'docs'\n"
+        "def build(quick, cases, docs=DOCS):\n"
+        "    docs.mkdir(exist_ok=True)\n"
+        "    (docs / 'validation.md').write_text(' '.join(cases))\n"
+        "    return docs / 'validation.md'\n")
+    return path
+
+
+def clean_env(tmp_path: Path) -> dict:
+    """The environment of a user without our settings: no NUMBA_CACHE_DIR, no PYTHONPATH,
+    a cache home of its own (so that the test does not fill the real one)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "PYTHONPATH")}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    return env
+
+
+def test_validate_finds_the_checkout_from_a_subdirectory_of_it(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT / "docs")
+    code, _, err = run_cli(capsys, "validate", "--case", "table9")
+    assert code == 2 and "--case table9: unknown case; valid: table1" in err  # the report was found
+
+
+def test_validate_root_that_is_no_checkout_is_one_error_line(capsys, tmp_path):
+    code, out, err = run_cli(capsys, "validate", "--root", str(tmp_path))
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert f"--root {tmp_path}: not a granular-graph source checkout" in err
+
+
+def test_validate_runs_the_checkout_of_the_working_directory_or_of_root(tmp_path):
+    """The working directory's checkout wins over the one the package was installed from."""
+    fake = fake_checkout(tmp_path / "other")
+    (fake / "validation" / "sub").mkdir()
+    cmd = [sys.executable, "-m", "granular_graph", "validate"]
+    env = clean_env(tmp_path)
+    subprocess.run(cmd, cwd=fake / "validation" / "sub", env=env, check=True, capture_output=True)
+    assert (fake / "docs" / "validation.md").read_text() == "fake"
+    (fake / "docs" / "validation.md").unlink()
+    subprocess.run(cmd + ["--root", str(fake)], cwd=tmp_path, env=env, check=True, capture_output=True)
+    assert (fake / "docs" / "validation.md").read_text() == "fake"
+
+
+def test_plain_then_editable_install_keeps_the_package_importable(tmp_path):
+    """`pip install .` then `pip install -e .` in a fresh environment (about 20 s).
+
+    Regression: numba used to cache the DEM kernels in site-packages/granular_graph/dem/
+    __pycache__; pip's uninstall left them, and the directory then shadowed the editable
+    install (``import granular_graph`` gave an empty namespace package).
+    """
+    src = tmp_path / "checkout"
+    for name in ("granular_graph", "validation"):
+        shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    env_dir = tmp_path / "venv"
+    # system site-packages: the dependencies are there already, so pip installs only this package
+    venv.create(env_dir, system_site_packages=True, with_pip=False)
+    bindir = env_dir / ("Scripts" if sys.platform == "win32" else "bin")
+    python = bindir / ("python.exe" if sys.platform == "win32" else "python")
+    env = clean_env(tmp_path)
+    pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps"]
+
+    def sh(*cmd, cwd=tmp_path, check=True):
+        r = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+        assert not check or r.returncode == 0, f"{cmd}: {r.stdout}{r.stderr}"
+        return r
+
+    sh(*pip, src)
+    site = Path(sh(python, "-c", "import granular_graph, os; print(os.path.dirname(granular_graph.__file__))")
+                .stdout.strip())
+    assert env_dir in site.parents  # the plain install, not the checkout
+    # The installed command runs the validation of the checkout it is started in (a DEM case:
+    # the kernels compile and are cached).
+    (tmp_path / "elsewhere").mkdir()
+    sh(bindir / "granular-graph", "validate", "--quick", "--case", "exit_profiles", "--docs", tmp_path / "docs",
+       cwd=src / "validation")
+    assert "## Exit force profiles" in (tmp_path / "docs" / "validation.md").read_text()
+    r = sh(bindir / "granular-graph", "validate", cwd=tmp_path / "elsewhere", check=False)
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
+    assert "validate needs a source checkout" in r.stderr and "--root DIR" in r.stderr
+    assert not [p.name for p in site.rglob("*.nb[ic]")]  # numba's cache is not in the installed tree
+    assert list((tmp_path / "cache" / "granular-graph" / "numba").rglob("*.nbi"))
+    sh(*pip, "--editable", src)
+    r = sh(python, "-c", "import granular_graph; print(granular_graph.__file__); granular_graph.propagate",
+           check=False)
+    assert r.returncode == 0, r.stderr
+    assert Path(r.stdout.strip()) == src / "granular_graph" / "__init__.py"
