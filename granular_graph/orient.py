@@ -35,7 +35,7 @@ import networkx as nx
 
 from .errors import GranularGraphError
 from .materials import DEFAULT_BEAD, Bead
-from .network import validate
+from .network import kind_for, validate
 from .solitary import wave_speed
 
 __all__ = ["orient"]
@@ -51,8 +51,9 @@ def orient(U: nx.Graph, sources, *, bead: Bead | None = None, name: str | None =
     (node, incoming chain) states, with travel times L / V at one amplitude for
     every chain's beads, so mixed beads order correctly); chains no leading
     pulse can enter are left out, and so are nodes left without a chain.  Kinds
-    follow from the directed degrees: in 0 a source, out 0 an exit, in 1 a
-    split or corner, in >= 2 and out 1 a merge.
+    follow from the directed degrees by the schema's degree rules
+    (:func:`~granular_graph.network.kind_for`): in 0 a source, out 0 an exit,
+    in 1 a split or corner, in >= 2 and out 1 a merge.
 
     Parameters
     ----------
@@ -130,19 +131,12 @@ def orient(U: nx.Graph, sources, *, bead: Bead | None = None, name: str | None =
         G.add_edge(u, v, **U.edges[u, v])
     for n in G.nodes:
         n_in, n_out = G.in_degree(n), G.out_degree(n)
-        if n_in == 0:
-            kind = "source"
-        elif n_out == 0:
-            if n_in > 1:
-                raise GranularGraphError(
-                    f"node {n!r}: first pulses arrive by {n_in} chains and none leaves; add an exit chain"
-                )
-            kind = "exit"
-        elif n_in == 1:
-            kind = "split" if n_out > 1 else "corner"
-        elif n_out == 1:
-            kind = "merge"
-        else:
+        kind = kind_for(n_in, n_out)  # the schema's one table of degree rules
+        if kind is None and n_out == 0:
+            raise GranularGraphError(
+                f"node {n!r}: first pulses arrive by {n_in} chains and none leaves; add an exit chain"
+            )
+        if kind is None:
             raise GranularGraphError(
                 f"node {n!r}: first pulses arrive by {n_in} chains and leave by {n_out}; a junction is a "
                 "split or a merge (separate it into a merge followed by a split)"
