@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from granular_graph.topologies import y_split
 from validation.coefficients_vs_angle import run as coefficients_vs_angle
 from validation.exit_profiles import run as exit_profiles
 from validation.speed_accuracy import run as speed_accuracy
@@ -77,19 +78,46 @@ def test_exit_profiles_show_the_leading_pulse_and_its_trailing_train():
     assert all(len(train["peaks"]) >= 2 for train in n2["trains"])  # trailing pulses follow
 
 
-def test_fidelity_ladder_errors_shrink_towards_the_reference():
-    result = speed_accuracy.run(only=["Y-split"])
-    err = {r["level"]: r["amp_err_max"] for r in result["rows"]}
-    assert err["DEM 3d rk4 fine"] == 0.0  # the reference itself
-    assert err["DEM 3d verlet"] < 1e-3
-    assert err["DEM 2d verlet coarse"] < 0.02
-    assert err["leading pass"] < 0.02 and err["pass + trains"] == err["leading pass"]
+@pytest.fixture(scope="module")
+def ladder():
+    """The speed/accuracy ladder on its single-junction scenes, errors by (scene, level)."""
+    result = speed_accuracy.run(only=["Y-split", "corner", "asymmetric split", "mixed-material corner"])
+    return {(r["scene"], r["level"]): r["amp_err_max"] for r in result["rows"]}
 
 
-def test_general_junctions_agree_with_the_dem():
+@pytest.mark.parametrize("scene", ["Y-split", "corner", "asymmetric split", "mixed-material corner"])
+def test_fidelity_ladder_errors_shrink_from_the_cheapest_level_to_the_reference(ladder, scene):
+    """Cheapest first, each level is at least as close to the 3d RK4 reference as the one
+    before: the analytic pass (a model) > the 2d DEM at a coarse step (other walls, larger
+    dt) > 3d Verlet at the default step (the reference's physics, its own dt error only)."""
+    err = [ladder[scene, level] for level in speed_accuracy.LEVELS
+           if (scene, level) in ladder and level != speed_accuracy.REFERENCE]
+    assert err == sorted(err, reverse=True)
+    assert ladder[scene, "pass + trains"] == ladder[scene, "leading pass"]  # the same leading pulses
+    assert ladder[scene, "leading pass"] > ladder[scene, "DEM 2d verlet coarse"] > ladder[scene, "DEM 3d verlet"]
+    assert ladder[scene, "DEM 3d verlet"] < 1e-6  # second order at 1000 steps per contact
+
+
+def test_general_junctions_agree_with_the_dem(ladder):
     """The asymmetric split and the steel -> aluminium corner of the ladder, leading pass
     against the DEM reference (measured: 0.5 % and 5.2 %)."""
-    result = speed_accuracy.run(only=["asymmetric split", "mixed-material corner"])
-    err = {(r["scene"], r["level"]): r["amp_err_max"] for r in result["rows"]}
-    assert err["asymmetric split", "leading pass"] < 0.02
-    assert err["mixed-material corner", "leading pass"] < 0.08
+    assert ladder["asymmetric split", "leading pass"] < 0.02
+    assert ladder["mixed-material corner", "leading pass"] < 0.08
+
+
+def test_dem_converges_to_the_reference_with_verlets_order_two_and_faster_with_rk4():
+    """Halving dt divides Verlet's error against the RK4 reference by 4 (order 2); RK4 at the
+    same dt is over ten times closer (its higher order), and shrinks faster than Verlet."""
+    G = y_split(speed_accuracy.ALPHA, 20, 20)
+    _, ref, _ = speed_accuracy.dem_exits(G, **speed_accuracy.DEM_LEVELS[speed_accuracy.REFERENCE])
+
+    def error(**options):
+        _, amp, _ = speed_accuracy.dem_exits(G, mode="3d", **options)
+        return max(abs(amp[e] / ref[e] - 1) for e in ref)
+
+    verlet = [error(integrator="verlet", safety=s) for s in (250.0, 500.0, 1000.0)]
+    rk4 = [error(integrator="rk4", safety=s) for s in (250.0, 500.0)]
+    for coarse, fine in zip(verlet, verlet[1:]):
+        assert math.log2(coarse / fine) == pytest.approx(2.0, abs=0.2)
+    assert rk4[0] < verlet[0] / 10 and rk4[1] < verlet[1] / 10
+    assert rk4[0] / rk4[1] > verlet[0] / verlet[1]

@@ -1,26 +1,31 @@
-"""Can an analytic correction for overlapping pulses close the short-branch gap?  (No, so far.)
+"""Can an analytic correction for overlapping pulses close the short-branch gap?
 
 Run:  python validation/speed_accuracy/overlap_probe.py
 
 The leading pass's error against the DEM grows on short (6-bead) chains because
 unequal pulses reach a merge less than a pulse duration apart and interact.
 Two corrections at such merges are measured against the DEM exits of the paper
-networks N = 2..6 (3d, exits extended, 300 steps per contact, run by this script):
+networks N = 2..6 (3d, exits extended, 300 steps per contact):
 
 * ``full``: recombine the two unequal pulses with the quasi-particle collision
   (coefficients.merge_velocity_ratio with V_2/V_1 = (F_2/F_1)^(5/6));
 * ``weighted``: the same, weighted by the overlap 1 - dt/duration, the rest as
-  the seed's corner fallback.
+  the seed's corner fallback;
 
-Both make the worst exit worse than the seed's rule (``seed``), so neither is
-a level of the ladder.  Measured: seed 14.7 % / 34.5 % (median / max, short),
-9.8 % / 21.0 % (long); full 22.5 % / 127 % and 52 % / 131 %; weighted
-13.2 % / 42 % and 20 % / 34 %.
+beside the seed's rule itself (``seed``).  The speed/accuracy case
+(``run.py``) runs :func:`errors` against its own DEM reference and reports the
+numbers; this script prints them against its own DEM runs.
 """
-import math, numpy as np
+import math
+
+import numpy as np
+
 from granular_graph import coefficients as coef
 from granular_graph.materials import DEFAULT_BEAD as bead
 from granular_graph.solitary import log_wave_speed, pulse_width, striker_amplitude
+
+MODES = ("seed", "full", "weighted")
+
 
 def dem_exits(nb: int, n: int) -> np.ndarray:
     """The DEM's leading amplitudes at the exits (seed's measure), run here."""
@@ -32,11 +37,10 @@ def dem_exits(nb: int, n: int) -> np.ndarray:
     return np.array([exit_amplitude(r, f"exit.{j}") for j in range(n + 1)])
 
 
-DEM = {nb: {n: dem_exits(nb, n) for n in range(2, 7)} for nb in (6, 16)}
-
-
-def run(levels, nb, mode):
-    """Leading + trailing pulses on the lattice (two pulses per chain at most), with a merge rule."""
+def lattice_exits(levels, nb, mode):
+    """Leading amplitudes at the exits of the paper network (35 degrees, ``nb`` beads per chain,
+    a 0.44 m/s striker): leading + trailing pulses on the lattice (two pulses per chain at most),
+    merged by the rule ``mode`` (one of :data:`MODES`)."""
     a = math.radians(35.0); d = bead.diameter
     off = log_wave_speed(bead, 0.0); lw = math.log(pulse_width(bead))
     lts, ltc, ltm = coef.log_split(a), coef.log_corner(a), coef.log_recombine(a)
@@ -70,10 +74,23 @@ def run(levels, nb, mode):
         else:
             return np.array([math.exp(lf) for lf, t in nodes])
 
-for mode in ("seed", "full", "weighted"):
-    for nb in (6, 16):
-        errs = []
-        for n, dem in DEM[nb].items():
-            pred = run(n, nb, mode)
-            errs += list(np.abs(pred/np.array(dem) - 1))
-        print(mode, nb, "median %.3f max %.3f" % (np.median(errs), np.max(errs)))
+def errors(dem: dict, mode: str) -> dict:
+    """Median and max relative error, over every exit, of the lattice under merge rule ``mode``
+    against DEM exit amplitudes: ``dem[nb][levels]`` is the array of exit.0 .. exit.N of the
+    network with ``nb`` beads per chain; one ``{"median", "max"}`` per ``nb``."""
+    out = {}
+    for nb, by_level in dem.items():
+        errs = np.concatenate([np.abs(lattice_exits(n, nb, mode) / np.asarray(f) - 1) for n, f in by_level.items()])
+        out[nb] = {"median": float(np.median(errs)), "max": float(np.max(errs))}
+    return out
+
+
+def main() -> None:
+    dem = {nb: {n: dem_exits(nb, n) for n in range(2, 7)} for nb in (6, 16)}
+    for mode in MODES:
+        for nb, e in errors(dem, mode).items():
+            print(mode, nb, "median %.3f max %.3f" % (e["median"], e["max"]))
+
+
+if __name__ == "__main__":
+    main()

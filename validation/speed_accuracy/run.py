@@ -22,17 +22,22 @@ the source bead); a level's wall time is summed over the scenes.  The
 short-branch rows show how the analytic error grows as chains get shorter:
 pulses overlap at merges.  Two analytic corrections for that overlap (unequal
 pulses recombined by the collision formula, in full or weighted by their
-overlap) make the worst exit worse, not better (``overlap_probe.py``: max
-error 128 % and 42 % on short branches against the seed rule's 34.5 %), so
-neither is a level here.
+overlap; ``overlap_probe.py``) are measured against the same reference on the
+paper networks; they are not levels of the ladder unless they beat the seed's
+rule.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+import textwrap
 import time
 from pathlib import Path
+
+if not __package__:  # run as a script: make the validation package importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import networkx as nx
 import numpy as np
@@ -44,6 +49,7 @@ from granular_graph.materials import DEFAULT_BEAD, Bead, Material
 from granular_graph.network import validate
 from granular_graph.propagation import propagate
 from granular_graph.topologies import corner, paper_network, y_split
+from validation.speed_accuracy import overlap_probe
 
 LEVELS = ("closed form", "leading pass", "pass + trains", "DEM 2d verlet coarse", "DEM 3d verlet", "DEM 3d rk4 fine")
 DEM_LEVELS = {
@@ -51,7 +57,9 @@ DEM_LEVELS = {
     "DEM 3d verlet": {"mode": "3d", "integrator": "verlet"},
     "DEM 3d rk4 fine": {"mode": "3d", "integrator": "rk4", "safety": 2000.0},
 }
+REFERENCE = "DEM 3d rk4 fine"
 ALPHA = 35.0
+EXTENSION_BEADS = 5  # exits extended by 5 beads: the seed's measure
 
 
 ALUMINIUM = Material("aluminium", density=2700.0, youngs_modulus=70e9, poisson_ratio=0.33,
@@ -106,6 +114,14 @@ def closed_form(G, f_i):
             for e, d in G.nodes(data=True) if d["kind"] == "exit"}
 
 
+def dem_exits(G, **options):
+    """One DEM run of ``G`` with ``options`` (of :func:`~granular_graph.dem.simulate`), exits
+    extended; its cross-validation, and its leading amplitudes and arrival times by exit (the
+    seed's measure)."""
+    cv = cross_validate(G, dem=simulate(G, exit="extend", extension_beads=EXTENSION_BEADS, **options))
+    return cv, {r["node"]: r["amplitude_dem"] for r in cv.exits}, {r["node"]: r["time_dem"] for r in cv.exits}
+
+
 def timed(fn, repeat=1):
     t = time.perf_counter()
     for _ in range(repeat):
@@ -114,19 +130,20 @@ def timed(fn, repeat=1):
 
 
 def run(quick: bool = False, only=None) -> dict:
-    """The ladder on every scene (``only``: a list of scene labels)."""
+    """The ladder on every scene (``only``: a list of scene labels), and the overlap
+    corrections of ``overlap_probe.py`` against the same reference when paper networks ran."""
     simulate(corner(ALPHA, 5, 5), integrator="rk4")  # compile outside the timings
     simulate(corner(ALPHA, 5, 5), mode="2d")
-    rows = []
+    rows, paper_refs = [], {}
     for label, G in scenes(quick):
         if only is not None and label not in only:
             continue
-        dem = {}
-        for level, options in DEM_LEVELS.items():
-            dem[level], _ = timed(lambda: simulate(G, exit="extend", extension_beads=5, **options))
-        ref = cross_validate(G, dem=dem["DEM 3d rk4 fine"])
-        ref_amp = {r["node"]: r["amplitude_dem"] for r in ref.exits}
-        ref_time = {r["node"]: r["time_dem"] for r in ref.exits}
+        dem = {level: dem_exits(G, **options) for level, options in DEM_LEVELS.items()}
+        ref, ref_amp, ref_time = dem[REFERENCE]
+        if label.startswith(("short", "long")):
+            n = sum(1 for _, k in G.nodes(data="kind") if k == "exit") - 1
+            nb = 6 if label.startswith("short") else 16
+            paper_refs.setdefault(nb, {})[n] = [ref_amp[f"exit.{j}"] for j in range(n + 1)]
         f_i = ref.analytic.incident[next(iter(ref.analytic.incident))][0]
         results = {}
         cf, t_cf = timed(lambda: closed_form(G, f_i), 200)
@@ -138,17 +155,17 @@ def run(quick: bool = False, only=None) -> dict:
         trains, t_trains = timed(lambda: propagate(G, leading_only=False), 20)
         results["pass + trains"] = ({str(r.node): r.amplitude for r in trains.exits},
                                     {str(r.node): r.time for r in trains.exits}, t_trains)
-        for level in DEM_LEVELS:
-            cv = cross_validate(G, dem=dem[level])
-            results[level] = ({r["node"]: r["amplitude_dem"] for r in cv.exits},
-                              {r["node"]: r["time_dem"] for r in cv.exits}, dem[level].wall_time_s)
+        for level, (cv, amps, times) in dem.items():
+            results[level] = (amps, times, cv.dem.wall_time_s)
         for level, (amps, times, wall) in results.items():
-            amp_err = [abs(amps[e] / ref_amp[e] - 1) for e in ref_amp]
+            amp_rel = {e: amps[e] / ref_amp[e] - 1 for e in ref_amp}  # signed: < 0 underestimates
+            amp_err = [abs(v) for v in amp_rel.values()]
             time_err = [abs(times[e] / ref_time[e] - 1) for e in ref_time] if times else []
             rows.append({"scene": label, "level": level, "wall_s": wall, "amp_err_max": max(amp_err),
-                         "amp_err_median": float(np.median(amp_err)),
+                         "amp_err_median": float(np.median(amp_err)), "amp_rel": amp_rel,
                          "time_err_max": max(time_err) if time_err else math.nan})
-    return {"rows": rows, "t0_note": "DEM times count from the leading peak at the source bead"}
+    overlap = {mode: overlap_probe.errors(paper_refs, mode) for mode in overlap_probe.MODES} if paper_refs else {}
+    return {"rows": rows, "overlap": overlap, "t0_note": "DEM times count from the leading peak at the source bead"}
 
 
 def aggregate(result: dict) -> list[dict]:
@@ -176,26 +193,95 @@ def summary(result: dict) -> str:
     for r in result["rows"]:
         if r["level"] == "leading pass":
             lines.append(f"| {r['scene']} | {100 * r['amp_err_max']:.1f} % | {100 * r['time_err_max']:.2f} % |")
-    lines += ["", GUIDE]
-    return "\n".join(lines)
+    lines += overlap_summary(result)
+    text = guide(result)
+    return "\n".join(lines + (["", text] if text else []))
 
 
-GUIDE = """Which level to use when:
+def overlap_summary(result: dict) -> list[str]:
+    """Markdown lines: the overlap corrections against the reference, and what they show."""
+    ov = result.get("overlap")
+    if not ov:
+        return []
+    names = {6: "short branches", 16: "long branches"}
+    nbs = sorted(ov["seed"])
+    lines = ["", "Merge rules for overlapping pulses (``overlap_probe.py``, the lattice with two pulses per "
+             "chain), paper networks against the reference:", "",
+             "| merge rule | " + " | ".join(f"{names.get(nb, f'{nb} beads')}: median / max" for nb in nbs) + " |",
+             "|---|" + "---|" * len(nbs)]
+    for mode, by_nb in ov.items():
+        lines.append(f"| {mode} | " + " | ".join(f"{100 * by_nb[nb]['median']:.3g} % / {100 * by_nb[nb]['max']:.3g} %"
+                                                  for nb in nbs) + " |")
+    seed_max = max(ov["seed"][nb]["max"] for nb in nbs)
+    others = [m for m in ov if m != "seed"]
+    better = [m for m in others if max(ov[m][nb]["max"] for nb in nbs) < seed_max]
+    if better:
+        verdict = f"{' and '.join(better)} improve{'s' if len(better) == 1 else ''} on the worst exit of the seed's rule"
+    else:
+        verdict = "Every correction makes the worst exit worse than the seed's rule"
+    lines += ["", f"{verdict} ({100 * seed_max:.3g} %): "
+                  + ("a candidate level." if better else "none is a level of the ladder.")]
+    return lines
 
-- **Screening thousands of designs**: the leading pass (or its closed form), microseconds
-  to a millisecond a design.  Against the DEM it is within ~1 % on a split, ~4 % through a
-  corner (the DEM's corner bead, backed by a soft wall, transmits less than T_C), and the
-  error compounds with the corners on a path: up to ~20 % at the side exits of a
-  long-branch N = 6 network, less in the middle.  Rank designs with it; do not quote its
-  side-exit amplitudes to better than that.
-- **Short chains (6 beads)**: trailing pulses catch up with leading ones at merges and add
-  to them; the analytic levels then underestimate inner exits by up to ~35 % at N = 6.
-  Run a DEM.
-- **Trailing trains**: the pass with trains tells *when* later pulses arrive; it does not
-  change the leading pulse.
-- **A few candidate designs**: the DEM in 2d with a coarse step (100 steps per contact) is
-  within ~2 % of the 3d reference at 1/150 of its cost; 3d Verlet at the default step is
-  within 1e-6 of it at 1/12 of the cost; RK4 at a fine step when you need the last digits."""
+
+def _duration(seconds: float) -> str:
+    """A wall time in the unit that reads best, to two significant digits."""
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6)):
+        if seconds >= scale or unit == "us":
+            value = seconds / scale
+            return f"{value:.0f} {unit}" if value >= 10 else f"{value:.2g} {unit}"
+
+
+def guide(result: dict) -> str:
+    """'Which level to use when', with every number from this run's rows ("" when the run
+    lacks the scenes it quotes: a partial run, ``only=...``)."""
+    rows = {(r["scene"], r["level"]): r for r in result["rows"]}
+    lead = [r for r in result["rows"] if r["level"] == "leading pass"]
+    labels = {r["scene"] for r in lead}
+    levels = {r["level"] for r in result["rows"]}
+    if not ({"Y-split", "corner"} <= labels and set(DEM_LEVELS) <= levels
+            and any(x.startswith("long") for x in labels) and any(x.startswith("short") for x in labels)):
+        return ""
+    agg = {a["level"]: a for a in aggregate(result)}
+
+    def pct(x):
+        return f"{100 * x:.2g} %"
+
+    def worst(prefix):
+        row = max((r for r in lead if r["scene"].startswith(prefix)), key=lambda r: r["amp_err_max"])
+        n = int(row["scene"].split("=")[1])
+        side = {"exit.0", f"exit.{n}"}
+        exit_, rel = max(row["amp_rel"].items(), key=lambda kv: abs(kv[1]))
+        return row, n, side, exit_, rel
+
+    long_row, n_long, side, _, _ = worst("long")
+    long_side = max(abs(v) for e, v in long_row["amp_rel"].items() if e in side)
+    long_inner = max(abs(v) for e, v in long_row["amp_rel"].items() if e not in side)
+    short_row, n_short, side, short_exit, short_rel = worst("short")
+    corner_rel = rows["corner", "leading pass"]["amp_rel"]["exit"]
+    coarse, verlet, ref = agg["DEM 2d verlet coarse"], agg["DEM 3d verlet"], agg[REFERENCE]
+    per_design = [r["wall_s"] for r in lead]
+    bullets = [
+        f"**Screening thousands of designs**: the leading pass (or its closed form), "
+        f"{_duration(min(per_design))} to {_duration(max(per_design))} a design.  Against the DEM it is within "
+        f"{pct(rows['Y-split', 'leading pass']['amp_err_max'])} on a split, {pct(abs(corner_rel))} through a corner "
+        f"(the DEM's corner bead, backed by a soft wall, transmits {'less' if corner_rel > 0 else 'more'} than T_C), "
+        f"and the error compounds with the corners on a path: up to {pct(long_side)} at the side exits of a "
+        f"long-branch N = {n_long} network, {pct(long_inner)} at its inner exits.  Rank designs with it; do not "
+        f"quote its amplitudes to better than that.",
+        f"**Short chains (6 beads)**: trailing pulses catch up with leading ones at merges; the analytic levels "
+        f"then {'underestimate' if short_rel < 0 else 'overestimate'} {'a side' if short_exit in side else 'an inner'} "
+        f"exit by up to {pct(abs(short_rel))} at N = {n_short}.  Run a DEM.",
+        "**Trailing trains**: the pass with trains tells *when* later pulses arrive; it does not change the "
+        "leading pulse.",
+        f"**A few candidate designs**: the DEM in 2d with a coarse step "
+        f"({DEM_LEVELS['DEM 2d verlet coarse']['safety']:.0f} steps per contact) is within "
+        f"{pct(coarse['amp_err_max'])} of the 3d reference at 1/{ref['wall_s'] / coarse['wall_s']:.0f} of its cost; "
+        f"3d Verlet at the default step is within {verlet['amp_err_max']:.1g} of it at "
+        f"1/{ref['wall_s'] / verlet['wall_s']:.0f} of the cost; RK4 at a fine step when you need the last digits.",
+    ]
+    return "Which level to use when (every number from the runs above):\n\n" + "\n".join(
+        textwrap.fill(b, width=92, initial_indent="- ", subsequent_indent="  ") for b in bullets)
 
 
 def figures(result: dict, outdir: Path) -> list[Path]:

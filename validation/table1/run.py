@@ -28,7 +28,9 @@ from granular_graph.dem import simulate
 from granular_graph.dem.analysis import exit_amplitude, fit_n0, fit_xi0, middle_amplitudes
 from granular_graph.topologies import paper_network
 
-SEED = {"theory": (2.88, 1.557), "long": (2.9, 1.4), "short": (4.7, 1.1), "experiment": (1.7, 0.9)}
+# N0, xi0 as the seed prints them (its xi0 formula evaluates to 1.557, not its 1.57: the
+# report prints the value computed in the run beside it).
+SEED = {"theory": (2.88, 1.57), "long": (2.9, 1.4), "short": (4.7, 1.1), "experiment": (1.7, 0.9)}
 ALPHA = 35.0
 
 
@@ -74,7 +76,8 @@ def main() -> None:
                   f"{row['steps']} steps, {row['wall_s']:.1f} s, energy drift {row['energy_drift']:.1e}")
     th = out["theory"]
     print("\nTable 1 (alpha = 35 degrees)      N0      xi0")
-    print(f"  theory (closed form)        {th['N0']:7.3f} {th['xi0']:7.3f}   seed: 2.88 / 1.57 (1.557, see DESIGN)")
+    print(f"  theory (closed form)        {th['N0']:7.3f} {th['xi0']:7.3f}   seed: {SEED['theory'][0]} / "
+          f"{SEED['theory'][1]} (its formula: {th['xi0']:.3f})")
     for name in ("long", "short"):
         c, s = out[name], SEED[name]
         print(f"  {name:5s}-branch DEM (ours)    {c['N0']:7.3f} {c['xi0']:7.3f}   seed: {s[0]} / {s[1]}  "
@@ -90,7 +93,8 @@ def summary(result: dict) -> str:
     """Markdown: the Table 1 row of our DEM beside the seed's."""
     th = result["theory"]
     lines = ["| | N0 | xi0 | seed N0 | seed xi0 |", "|---|---|---|---|---|",
-             f"| theory (closed form) | {th['N0']:.3f} | {th['xi0']:.3f} | 2.88 | 1.57 (its formula: 1.557) |"]
+             f"| theory (closed form) | {th['N0']:.3f} | {th['xi0']:.3f} | {SEED['theory'][0]} | "
+             f"{SEED['theory'][1]} (its formula: {th['xi0']:.3f}) |"]
     for name in ("long", "short"):
         c, s = result[name], SEED[name]
         lines.append(f"| {name}-branch DEM, {result['mode']} ({c['branch_beads']} beads/chain, "
