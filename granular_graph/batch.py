@@ -9,16 +9,14 @@ bends), bead materials and sizes, and excitations.  :func:`propagate_batch`
 then runs the leading-only pass of :func:`~granular_graph.propagation.propagate`
 on all of them at once, optionally under a batch of incident amplitudes.
 
-The arithmetic is the scalar pass's, step for step, on arrays: a chain's
-travel time ``exp(log L - c - log F / 6)``; splits and corners add their log
-coefficients; at a merge of two chains the leading pulses recombine, element
-by element, when they are equal (``|log F1 - log F2| <= amplitude_rtol``),
-coincide (within ``merge_window`` pulse durations of the first) and the
-recombination table of that design admits both; otherwise the first arrival
-goes on through its own corner.  The result is identical to the scalar pass
-(tests compare them design by design, including designs on both sides of the
-recombination / corner-fallback switch).  Merges of more than two chains are
-left to the scalar pass.
+The arithmetic is the scalar pass's because it is the same code: the
+leading-pass engine (:func:`granular_graph.engine.leading_pass`) runs on
+records whose numbers are rows over designs (:data:`~granular_graph.engine.ARRAY`).
+Travel, fan-out and the merge rule -- recombination element by element where
+the pulses are equal and coincide and the design's recombination table admits
+them, corner fallback elsewhere -- are those of the scalar pass, for merges of
+any number of chains.  Tests compare the two design by design, including
+designs on both sides of the recombination / corner-fallback switch.
 
 Examples
 --------
@@ -34,32 +32,37 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from . import engine
+from .compile import CompiledScene, Merge, Recombination
+from .contact import HERTZ
 from .errors import GranularGraphError
-from .propagation import DEFAULT_STRIKER_VELOCITY, CompiledScene
-from .solitary import striker_amplitude
+from .excitation import resolve_source
 
-__all__ = ["SceneBatch", "BatchResult", "stack", "propagate_batch"]
+__all__ = ["SceneBatch", "BatchResult", "stack", "propagate_batch", "MAX_BATCH_MERGE_INPUTS"]
+
+MAX_BATCH_MERGE_INPUTS = 10
+"""Merges of up to this many chains run batched (their recombination table has 2**k rows per design)."""
 
 
 @dataclass(frozen=True)
 class SceneBatch:
-    """Compiled scenes of one topology as arrays with a leading batch axis (B designs).
+    """Compiled scenes of one topology as rows over designs (B designs).
 
     Attributes
     ----------
     template : CompiledScene
         The first scene (node ids, kinds, order).
     log_length, log_speed, log_width : ndarray, shape (B, E)
-    ops : tuple
-        Per node in topological order, ``(kind, data)`` with the per-design
-        coefficient arrays of that junction.
+    records : tuple
+        The template's records with every per-design number stacked: a tuple of
+        floats becomes a tuple of (B,) rows, a recombination table a
+        :class:`~granular_graph.engine.DenseTable`.
     incident : ndarray, shape (B, n_sources)
-        log of each source's own incident amplitude (its ``amplitude``, or its
-        striker converted, or the 0.44 m/s default).
+        log of each source's own incident amplitude (:func:`~granular_graph.excitation.resolve_source`).
     t0 : ndarray, shape (B, n_sources)
         Start times of the sources.
     """
@@ -68,7 +71,7 @@ class SceneBatch:
     log_length: np.ndarray
     log_speed: np.ndarray
     log_width: np.ndarray
-    ops: tuple
+    records: tuple
     incident: np.ndarray
     t0: np.ndarray
 
@@ -100,28 +103,30 @@ class BatchResult:
         return np.exp(self.log_amplitude)
 
 
-def _signature(scene: CompiledScene):
-    """What must agree for scenes to share one topology."""
-    out = []
-    for n, kind, payload in scene.steps:
-        if kind == "source":
-            out.append((n, kind, payload[0]))
-        elif kind == "corner":
-            out.append((n, kind, payload[0], payload[1]))
-        elif kind == "split":
-            out.append((n, kind, payload[0], tuple(o for o, _ in payload[1])))
-        elif kind == "merge":
-            out.append((n, kind, tuple(inp[0] for inp in payload[0]), payload[1]))
-        else:
-            out.append((n, kind, payload[0]))
-    return scene.edges, tuple(out)
+def _stack_field(values):
+    """One record field over designs: numbers and tuples of numbers become rows, tables dense."""
+    v0 = values[0]
+    if isinstance(v0, Recombination):
+        return engine.DenseTable.of(values, len(v0.bends))
+    if isinstance(v0, tuple) and v0 and all(isinstance(x, float) for x in v0):
+        return tuple(np.array(col) for col in zip(*values))
+    return v0  # not per-design numbers the engine reads (ids, beads, positions)
 
 
-def _source_log_amplitude(payload) -> float:
-    _, amp, v, _, bead = payload
-    if amp is not None:
-        return math.log(amp)
-    return math.log(striker_amplitude(bead, DEFAULT_STRIKER_VELOCITY if v is None else v))
+def _stack_record(recs):
+    return replace(recs[0], **{f.name: _stack_field([getattr(r, f.name) for r in recs])
+                               for f in fields(recs[0]) if f.name != "node" and not f.name.startswith("chain")})
+
+
+def _take_record(rec, cols):
+    def take(v):
+        if isinstance(v, engine.DenseTable):
+            return v.take(cols)
+        if isinstance(v, tuple) and v and isinstance(v[0], np.ndarray):
+            return tuple(x[cols] for x in v)
+        return v
+    return replace(rec, **{f.name: take(getattr(rec, f.name)) for f in fields(rec)
+                           if f.name != "node" and not f.name.startswith("chain")})
 
 
 def stack(scenes) -> SceneBatch:
@@ -130,53 +135,37 @@ def stack(scenes) -> SceneBatch:
     Raises
     ------
     GranularGraphError
-        If the scenes do not share one topology, or a merge has more than two chains.
+        If the scenes do not share one topology, or a merge has more than
+        :data:`MAX_BATCH_MERGE_INPUTS` chains.
     """
     scenes = list(scenes)
     if not scenes:
         raise GranularGraphError("stack needs at least one compiled scene")
-    sig = _signature(scenes[0])
+    if not isinstance(scenes[0], CompiledScene):
+        raise GranularGraphError(f"stack takes compiled scenes (compile_scene(G)), got {type(scenes[0]).__name__}")
+    sig = scenes[0].topology()
     for k, sc in enumerate(scenes[1:], start=1):
-        if not isinstance(sc, CompiledScene) or _signature(sc) != sig:
+        if not isinstance(sc, CompiledScene) or sc.topology() != sig:
             raise GranularGraphError(
                 f"scene {k} of the batch has another topology than scene 0 (nodes, kinds and chains "
                 "must agree); batch designs of one topology only"
             )
-    ops = []
-    for q, (n, kind, payload) in enumerate(scenes[0].steps):
-        per = [sc.steps[q][2] for sc in scenes]
-        if kind == "source":
-            ops.append(("source", (payload[0],)))
-        elif kind == "corner":
-            ops.append(("corner", (payload[0], payload[1], np.array([p[2] for p in per]))))
-        elif kind == "split":
-            outs = tuple(o for o, _ in payload[1])
-            lt = np.array([[lt for _, lt in p[1]] for p in per])  # (B, k)
-            ops.append(("split", (payload[0], outs, lt)))
-        elif kind == "merge":
-            inputs = payload[0]
-            if len(inputs) != 2:
-                raise GranularGraphError(
-                    f"merge {n!r} has {len(inputs)} incoming chains; the batched pass handles merges of two "
-                    "(use propagate() for this scene)"
-                )
-            fallback = np.array([[inp[1] for inp in p[0]] for p in per])  # (B, 2)
-            rec = [p[2][0b11] for p in per]
-            lt = np.array([r[0] if r[0] is not None and r[1] == 0b11 else np.nan for r in rec])
-            ops.append(("merge", ((inputs[0][0], inputs[1][0]), payload[1], fallback, lt)))
-        else:
-            ops.append(("exit", (payload[0], n)))
-    srcs = [q for q, (_, kind, _) in enumerate(scenes[0].steps) if kind == "source"]
-    incident = np.array([[_source_log_amplitude(sc.steps[q][2]) for q in srcs] for sc in scenes])
-    t0 = np.array([[sc.steps[q][2][3] for q in srcs] for sc in scenes])
+    for rec in scenes[0].records_of(Merge):
+        if len(rec.chains_in) > MAX_BATCH_MERGE_INPUTS:
+            raise GranularGraphError(
+                f"merge {rec.node!r} has {len(rec.chains_in)} incoming chains; the batched pass handles merges of "
+                f"up to {MAX_BATCH_MERGE_INPUTS} (use propagate() for this scene)"
+            )
+    records = tuple(_stack_record([sc.records[q] for sc in scenes]) for q in range(len(scenes[0].records)))
+    exc = [[resolve_source(s.bead, s.amplitude, s.striker_velocity, s.time) for s in sc.sources] for sc in scenes]
     return SceneBatch(
         template=scenes[0],
         log_length=np.array([sc.log_length for sc in scenes]),
         log_speed=np.array([sc.log_speed for sc in scenes]),
         log_width=np.array([sc.log_width for sc in scenes]),
-        ops=tuple(ops),
-        incident=incident,
-        t0=t0,
+        records=records,
+        incident=np.log(np.array([[e.amplitude for e in row] for row in exc])),
+        t0=np.array([[e.time for e in row] for row in exc]),
     )
 
 
@@ -227,15 +216,15 @@ def propagate_batch(
     rows = len(design)
     if rows > batch.size and not np.any(batch.t0):
         # Hertz chains are scale-free: with every source starting at t = 0, an incident amplitude
-        # k times larger gives every amplitude k times larger and every time k^(-1/6) times
-        # shorter, with the same merge decisions.  So each design runs once and the other
+        # k times larger gives every amplitude k times larger and every time k^(-speed exponent)
+        # times shorter, with the same merge decisions.  So each design runs once and the other
         # amplitudes follow exactly, by broadcasting.
         ref = _result(batch, *_run_chunks(batch, np.arange(batch.size), log_inc[: batch.size],
                                           amplitude_rtol, merge_window, chunk))
         shift = np.log(a) - log_inc[0, 0]  # log(a_m / a_0)
         m, b, x = len(a), batch.size, len(ref.exit_names)
         lf = (ref.log_amplitude[None] + shift[:, None, None]).reshape(m * b, x)
-        t = (ref.time[None] * np.exp(-shift / 6.0)[:, None, None]).reshape(m * b, x)
+        t = (ref.time[None] * np.exp(-shift * HERTZ.speed_exponent)[:, None, None]).reshape(m * b, x)
         w = np.broadcast_to(ref.words[None], (m, b, x, 3)).reshape(m * b, x, 3)
         return BatchResult(ref.exit_names, lf, t, w)
     return _result(batch, *_run_chunks(batch, design, log_inc, amplitude_rtol, merge_window, chunk))
@@ -244,11 +233,11 @@ def propagate_batch(
 def _run_chunks(batch, design, log_inc, amplitude_rtol, merge_window, chunk):
     parts = [_run(batch, design[k:k + chunk], log_inc[k:k + chunk], amplitude_rtol, merge_window)
              for k in range(0, len(design), chunk)]
-    return (parts[0][0], np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts]),
-            np.concatenate([p[3] for p in parts]))
+    return tuple(np.concatenate([p[q] for p in parts]) for q in range(3))
 
 
-def _result(batch, names, lf, t, w) -> BatchResult:
+def _result(batch, lf, t, w) -> BatchResult:
+    names = [r.node for r in batch.template.exits]
     order = {n: k for k, n in enumerate(batch.template.graph)}
     perm = sorted(range(len(names)), key=lambda k: order[names[k]])
     return BatchResult(exit_names=tuple(names[k] for k in perm), log_amplitude=lf[:, perm], time=t[:, perm],
@@ -257,75 +246,16 @@ def _result(batch, names, lf, t, w) -> BatchResult:
 
 def _run(batch, design, log_inc, amplitude_rtol, merge_window):
     """One chunk of designs (indices ``design``) with their incident log amplitudes."""
-    B = len(design)
-    # Chain-major (E, B) arrays: every step reads and writes whole contiguous rows.
-    travel = (batch.log_length[design] - batch.log_speed[design]).T.copy()  # log(L / V at 1 N)
-    log_speed = batch.log_speed[design].T.copy()
-    log_width = batch.log_width[design].T.copy()
+    records = tuple(_take_record(r, design) for r in batch.records)
+    scene = replace(batch.template, records=records)
+    # Chain-major rows: every step reads and writes whole contiguous rows.
+    log_speed = batch.log_speed[design].T
+    travel = list(batch.log_length[design].T - log_speed)
+    duration = list(batch.log_width[design].T - log_speed)
     t0 = batch.t0[design]
-    E = travel.shape[0]
-    lf = np.empty((E, B))  # leading pulse leaving each chain: log F, start time, word
-    ts = np.empty((E, B))
-    word = np.zeros((E, 3, B), dtype=np.int16)
-    names, out_lf, out_t, out_w = [], [], [], []
-    k_src = 0
-
-    def arrive(i):
-        return lf[i], ts[i] + np.exp(travel[i] - lf[i] / 6.0), word[i]
-
-    for kind, data in batch.ops:
-        if kind == "source":
-            (o,) = data
-            lf[o] = log_inc[:, k_src]
-            ts[o] = t0[:, k_src]
-            word[o] = 0
-            k_src += 1
-        elif kind == "corner":
-            i, o, lt = data
-            f, t, w = arrive(i)
-            lf[o], ts[o] = f + lt[design], t
-            word[o] = w
-            word[o, 1] += 1
-        elif kind == "split":
-            i, outs, lt = data
-            f, t, w = arrive(i)
-            for j, o in enumerate(outs):
-                lf[o], ts[o] = f + lt[design, j], t
-                word[o] = w
-                word[o, 0] += 1
-        elif kind == "merge":
-            (i0, i1), o, fallback, lt = data
-            f0, t0_, w0 = arrive(i0)
-            f1, t1_, w1 = arrive(i1)
-            # The scalar pass's event order: earlier first, then the larger, then the word.
-            first0 = (t0_ < t1_) | ((t0_ == t1_) & ((f0 > f1) | ((f0 == f1) & _word_le(w0, w1))))
-            fa, ta = np.where(first0, f0, f1), np.where(first0, t0_, t1_)
-            fb, tb = np.where(first0, f1, f0), np.where(first0, t1_, t0_)
-            width = np.where(first0, log_width[i0] - log_speed[i0], log_width[i1] - log_speed[i1])
-            window = merge_window * np.exp(width - fa / 6.0)
-            lt_d = lt[design]
-            rec = (tb - ta <= window) & (np.abs(fb - fa) <= amplitude_rtol) & np.isfinite(lt_d)
-            fb_ = np.where(first0, fallback[design, 0], fallback[design, 1])
-            lf[o] = np.where(rec, fa + np.nan_to_num(lt_d), fa + fb_)
-            ts[o] = np.where(rec, tb, ta)
-            word[o] = np.where(first0, w0, w1)
-            word[o, 2] += rec
-            word[o, 1] += ~rec
-        else:
-            i, n = data
-            f, t, w = arrive(i)
-            names.append(n)
-            out_lf.append(f.copy())
-            out_t.append(t)
-            out_w.append(w.T.copy())
-    return names, np.stack(out_lf, axis=1), np.stack(out_t, axis=1), np.stack(out_w, axis=1)
-
-
-def _word_le(a, b):
-    """Element-wise lexicographic a <= b of (3, B) words."""
-    lt = np.zeros(a.shape[1], dtype=bool)
-    eq = np.ones(a.shape[1], dtype=bool)
-    for c in range(3):
-        lt |= eq & (a[c] < b[c])
-        eq &= a[c] == b[c]
-    return lt | eq
+    res = engine.leading_pass(scene, list(log_inc.T), list(t0.T), amplitude_rtol=amplitude_rtol,
+                              merge_window=merge_window, ops=engine.ARRAY, log_travel=travel, log_duration=duration)
+    lf = np.stack([np.broadcast_to(f, len(design)) for f, _, _ in res.exits], axis=1)
+    t = np.stack([t for _, t, _ in res.exits], axis=1)
+    w = np.stack([np.stack([np.broadcast_to(c, len(design)) for c in w], axis=1) for _, _, w in res.exits], axis=1)
+    return lf, t, w.astype(np.int16)  # path counts stay small; int16 keeps amplitude grids light

@@ -30,11 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import coefficients as coef
-from .batch import _word_le
+from . import engine
 from .errors import GranularGraphError
 from .materials import DEFAULT_BEAD, Bead
 from .network import check_excitation
-from .solitary import log_wave_speed, pulse_width, striker_amplitude
+from .excitation import resolve_source
+from .solitary import log_wave_speed, pulse_width
 
 __all__ = ["LatticeResult", "paper_lattice_pass"]
 
@@ -63,7 +64,7 @@ def paper_lattice_pass(
     link_beads: int | None = None,
     bead: Bead = DEFAULT_BEAD,
     amplitude: float | None = None,
-    striker_velocity: float = 0.44,
+    striker_velocity: float | None = None,
     amplitude_rtol: float = 1e-6,
     merge_window: float = 0.1,
 ) -> LatticeResult:
@@ -71,24 +72,25 @@ def paper_lattice_pass(
 
     Parameters are those of :func:`~granular_graph.topologies.paper_network`
     and :func:`~granular_graph.propagation.propagate` (``amplitude`` in N, else
-    the striker's).
+    the striker's, else the default striker of :mod:`granular_graph.excitation`).
     """
     if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
         raise GranularGraphError(f"levels must be an integer >= 1, got {levels!r}")
     if not (0.0 < alpha_deg < 90.0):
         raise GranularGraphError(f"alpha_deg must be in (0, 90), got {alpha_deg!r}")
-    check_excitation("paper_lattice_pass", amplitude=amplitude)
+    check_excitation("paper_lattice_pass", amplitude=amplitude, striker_velocity=striker_velocity)
     nl = branch_beads if link_beads is None else link_beads
     a = math.radians(alpha_deg)
     d = bead.diameter
     off = log_wave_speed(bead, 0.0)  # log V = off + log(F) / 6
     log_w = math.log(pulse_width(bead))
     lts, ltc, ltm = coef.log_split(a), coef.log_corner(a), coef.log_recombine(a)
+    table = engine.DenseTable([0.0, 0.0, 0.0, ltm], [0, 0, 0, 0b11])  # both chains push at every merge
     log_diag, log_link = math.log((branch_beads + 1) * d), math.log((nl + 1) * d)
-    lf0 = math.log(amplitude if amplitude is not None else striker_amplitude(bead, striker_velocity))
+    lf0 = math.log(resolve_source(bead, amplitude=amplitude, striker_velocity=striker_velocity).amplitude)
 
     def travel(t, lf, log_len):
-        return t + np.exp(log_len - off - lf / 6.0)
+        return engine.arrival(t, lf, log_len - off, engine.ARRAY)
 
     # The first split, after the entry chain.
     s_lf = np.array([lf0])
@@ -106,17 +108,15 @@ def paper_lattice_pass(
         lf[0], t[0], w[0] = b_lf[0] + ltc, b_t[0], b_w[0] + (0, 1, 0)
         lf[k], t[k], w[k] = b_lf[k - 1] + ltc, b_t[k - 1], b_w[k - 1] + (0, 1, 0)
         if k > 1:
-            fa, ta, wa = b_lf[:-1], b_t[:-1], b_w[:-1]  # from split j - 1
-            fb, tb, wb = b_lf[1:], b_t[1:], b_w[1:]  # from split j
-            # the pass's event order: earlier, then larger, then the smaller word
-            a_first = (ta < tb) | ((ta == tb) & ((fa > fb) | ((fa == fb) & _word_le(wa.T, wb.T))))
-            f1, t1, w1 = np.where(a_first, fa, fb), np.where(a_first, ta, tb), np.where(a_first[:, None], wa, wb)
-            f2, t2 = np.where(a_first, fb, fa), np.where(a_first, tb, ta)
-            window = merge_window * np.exp(log_w - off - f1 / 6.0)
-            rec = (t2 - t1 <= window) & (np.abs(f2 - f1) <= amplitude_rtol)
-            lf[1:k] = np.where(rec, f1 + ltm, f1 + ltc)
-            t[1:k] = np.where(rec, t2, t1)
-            w[1:k] = w1 + np.where(rec[:, None], (0, 0, 1), (0, 1, 0))
+            # node (k, j), 0 < j < k, merges the branches from splits j - 1 and j: the engine's merge
+            # rule on rows over the level's junctions
+            p = engine.Pulses([b_t[:-1], b_t[1:]], [b_lf[:-1], b_lf[1:]],
+                              [tuple(b_w[:-1, c] for c in range(3)), tuple(b_w[1:, c] for c in range(3))], None)
+            outs = engine.merge_pulses(p, [log_w - off, log_w - off], [ltc, ltc], table,
+                                       amplitude_rtol, merge_window, engine.ARRAY)
+            f1, t1, w1, _ = engine.first_out(outs, engine.ARRAY)
+            lf[1:k], t[1:k] = f1, t1
+            w[1:k] = np.stack(w1, axis=1)
         if k < levels:
             s_lf, s_t, s_w = lf, travel(t, lf, log_link), w
         else:

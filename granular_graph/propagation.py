@@ -60,25 +60,20 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field
 
 import networkx as nx
 
-from . import coefficients as coef
-from .errors import GranularGraphError, UnsupportedJunctionError
-from .network import check_excitation, validated_layout
-from .solitary import log_wave_speed, pulse_width, striker_amplitude
+from . import engine
+from .compile import CompiledScene, FanOut, Merge, Source, compile_scene
+from .errors import GranularGraphError
+from .excitation import DEFAULT_STRIKER_VELOCITY, resolve_source
+from .network import check_excitation
 
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY"]
 
-DEFAULT_STRIKER_VELOCITY = 0.44
-"""m/s, the seed's striker, used when neither the call nor the source sets an excitation."""
-
-_MIRROR_TOL = 1e-12  # rad: bends closer than this are one bend (round-off of the positions)
 _TIE_LOG = 1e-12  # log amplitudes this close are a tie between coalescing trailing pulses
-_MAX_TABULATED_INPUTS = 6  # merges with more inputs get their recombination subsets on demand
 
 
 @dataclass(frozen=True)
@@ -190,226 +185,6 @@ class Propagation:
         }
 
 
-@dataclass(frozen=True)
-class CompiledScene:
-    """A validated scene as flat lists, for repeated analytic passes.
-
-    Build it with :func:`compile_scene`; :func:`propagate` accepts it in place
-    of the graph and then skips validation and geometry.
-
-    Attributes
-    ----------
-    graph : networkx.DiGraph
-        The scene it was compiled from (for node ids and positions).
-    edges : tuple
-        ``(u, v)`` of chain i.
-    log_length, log_speed, log_width : tuple of float
-        Per chain: log of its junction distance (m), the offset c_i in
-        log V = c_i + log(F)/6 of its beads, and log of its pulse width (m).
-    steps : tuple
-        One entry per node in topological order: ``(node, kind, payload)``.
-    bends : dict
-        ``junction -> {chain: bend (rad)}``: keyed by every branch of a split
-        (signed: the turn from the incoming chain, counter-clockwise positive),
-        every incoming chain of a merge and the outgoing chain of a corner (their
-        coefficients depend on the magnitude only).  Bends that agree to 1e-12
-        rad (round-off of the positions) are given one value.
-    """
-
-    graph: nx.DiGraph
-    edges: tuple
-    log_length: tuple
-    log_speed: tuple
-    log_width: tuple
-    steps: tuple
-    bends: dict = field(default_factory=dict)
-
-
-def compile_scene(G: nx.DiGraph) -> CompiledScene:
-    """Validate ``G`` and turn it into a :class:`CompiledScene`.
-
-    Raises
-    ------
-    GranularGraphError
-        From validation, or :class:`~granular_graph.errors.UnsupportedJunctionError`
-        naming a split one of whose branches would receive no impulse.
-
-    Examples
-    --------
-    >>> from granular_graph.topologies import y_split
-    >>> scene = compile_scene(y_split(35.0))
-    >>> [kind for _, kind, _ in scene.steps]
-    ['source', 'split', 'exit', 'exit']
-    >>> [round(math.degrees(b), 9) for b in scene.bends["split"].values()]
-    [35.0, -35.0]
-    """
-    return _compile(G, validated_layout(G))
-
-
-def _signed_bends(L, n) -> dict:
-    """Bends (rad) at junction ``n`` of a validated layout; see ``CompiledScene.bends``.
-
-    The magnitudes are the validated ``L.angles`` themselves; a split's branches
-    also get the turn's sense, which its coefficients depend on.
-    """
-    angles = L.angles[n]
-    if len(L.succ[n]) < 2:
-        return dict(angles) if len(L.pred[n]) != 1 else {(n, L.succ[n][0]): angles[n, L.succ[n][0]]}
-    pos = L.pos
-    (x0, y0), (x1, y1) = pos[L.pred[n][0]], pos[n]
-    rx, ry = x1 - x0, y1 - y0
-    bends = {}
-    for s in L.succ[n]:
-        xb, yb = pos[s]
-        bends[n, s] = angles[n, s] if rx * (yb - y1) - ry * (xb - x1) >= 0.0 else -angles[n, s]
-    return bends
-
-
-def _compile(G: nx.DiGraph, L, bends: dict | None = None) -> CompiledScene:
-    """Compile a validated layout; ``bends`` (node -> {chain: signed bend}) may replace
-    the bends that follow from the positions (the symbolic module's angle sweeps)."""
-    edges = tuple(L.n_beads)
-    index = {e: i for i, e in enumerate(edges)}
-    # Beads by small integer, so that memo keys hash cheaply (a Bead hashes all its fields).
-    kinds: list = []
-    by_id: dict = {}
-
-    def bead_no(bead):
-        k = by_id.get(id(bead))
-        if k is None:
-            k = next((q for q, other in enumerate(kinds) if other == bead), None)
-            if k is None:
-                kinds.append(bead)
-                k = len(kinds) - 1
-            by_id[id(bead)] = k
-        return k
-
-    edge_kind = [bead_no(L.edge_bead[e]) for e in edges]
-    offsets = [log_wave_speed(b, 0.0) for b in kinds]  # log V = offset + log(F) / 6
-    log_speed = tuple(offsets[k] for k in edge_kind)
-    log_length = tuple(math.log(L.length(*e)) for e in edges)
-    widths = [math.log(pulse_width(b)) for b in kinds]
-    log_width = tuple(widths[k] for k in edge_kind)
-    memo: dict = {}  # junctions of a lattice share their bends and beads: evaluate each coefficient once
-
-    def beads_of(ks):
-        # One bead kind: the mass ratios are 1 and the prefactors cancel, so leave them out.
-        return None if all(k == ks[0] for k in ks) else [kinds[k] for k in ks]
-
-    def fallback(bend, k_in, k_out):
-        key = ("C", bend, k_in, k_out)
-        if key not in memo:
-            beads = beads_of((k_in, k_out))
-            memo[key] = coef.log_corner_coefficient(bend) if beads is None else \
-                coef.log_corner_coefficient(bend, incoming=beads[0], outgoing=beads[1])
-        return memo[key]
-
-    canon: dict = {}  # bucket of 1e-11 rad -> the first bend magnitude seen there
-    seen: dict = {}  # bend magnitude -> its canonical value
-
-    def canonical(x):
-        # Bends that agree to round-off (mirror branches, the same angle at another lattice
-        # node) get one value, so mirror paths stay bit-identical and the memo hits.
-        m = x if x >= 0.0 else -x
-        v = seen.get(m)
-        if v is None:
-            key = round(m * 1e11)
-            for k in (key, key - 1, key + 1):
-                v = canon.get(k)
-                if v is not None and abs(v - m) <= _MIRROR_TOL:
-                    break
-            else:
-                v = canon[key] = m
-            seen[m] = v
-        return v if x >= 0.0 else -v
-
-    all_bends = {}
-    steps = []
-    for n in L.topo:
-        kind = L.kind[n]
-        ins = [index[p, n] for p in L.pred[n]]
-        outs = [index[n, s] for s in L.succ[n]]
-        if kind in ("split", "corner", "merge"):
-            b = _signed_bends(L, n)
-            if bends is not None and n in bends:
-                b = {e: bends[n].get(e, v) for e, v in b.items()}
-            b = {e: canonical(v) for e, v in b.items()}
-            all_bends[n] = b
-        if kind == "source":
-            data = G.nodes[n]
-            payload = (outs[0], data.get("amplitude"), data.get("striker_velocity"),
-                       float(data.get("time", 0.0)), L.edge_bead[edges[outs[0]]])
-        elif kind == "corner":
-            payload = (ins[0], outs[0], fallback(abs(b[edges[outs[0]]]), edge_kind[ins[0]], edge_kind[outs[0]]))
-        elif kind == "split":
-            branch = [b[edges[o]] for o in outs]
-            key = ("S", tuple(branch), edge_kind[ins[0]], tuple(edge_kind[o] for o in outs))
-            if key not in memo:
-                beads = beads_of((key[2],) + key[3])
-                try:
-                    memo[key] = coef.log_split_coefficients(branch) if beads is None else \
-                        coef.log_split_coefficients(branch, incoming=beads[0], outgoing=beads[1:])
-                except UnsupportedJunctionError:
-                    try:  # again, to name the branches
-                        coef.log_split_coefficients(branch, incoming=kinds[key[2]], outgoing=[kinds[k] for k in key[3]],
-                                                    names=[f"branch {n!r} -> {edges[o][1]!r}" for o in outs])
-                    except UnsupportedJunctionError as exc:
-                        raise UnsupportedJunctionError(f"split {n!r}: {exc}") from None
-            payload = (ins[0], tuple(zip(outs, memo[key])))
-        elif kind == "merge":
-            k_out = edge_kind[outs[0]]
-            inputs = tuple((i, fallback(abs(b[edges[i]]), edge_kind[i], k_out), b[edges[i]], edges[i]) for i in ins)
-            key = ("T", tuple(abs(x[2]) for x in inputs), tuple(edge_kind[i] for i in ins), k_out)
-            if key not in memo:
-                beads = beads_of(key[2] + (k_out,))
-                memo[key] = _Recombination(key[1], None if beads is None else beads[:-1],
-                                           None if beads is None else beads[-1])
-            payload = (inputs, outs[0], memo[key])
-        else:  # exit
-            payload = (ins[0], L.pos[n], G.nodes[n].get("r"))
-        steps.append((n, kind, payload))
-    return CompiledScene(G, edges, log_length, log_speed, log_width, tuple(steps), all_bends)
-
-
-class _Recombination(dict):
-    """``bit mask of input positions -> (log T, bit mask of those taking part)`` of one merge.
-
-    Filled at compile time for merges of up to ``_MAX_TABULATED_INPUTS`` chains, on
-    demand beyond.  Chains whose impulse would be <= 0 are dropped one by one (the
-    one with the smallest impulse first) until every remaining chain pushes; with
-    fewer than two left the subset does not recombine (log T None, mask 0).
-    """
-
-    def __init__(self, bends, beads, bead_out):  # beads None: one bead kind
-        super().__init__()
-        self._bends, self._beads, self._out = bends, beads, bead_out
-        k = len(bends)
-        if k <= _MAX_TABULATED_INPUTS:
-            for size in range(2, k + 1):
-                for subset in itertools.combinations(range(k), size):
-                    self[sum(1 << q for q in subset)]
-
-    def __missing__(self, mask):
-        active = [q for q in range(len(self._bends)) if mask >> q & 1]
-        while len(active) >= 2:
-            bends = [self._bends[k] for k in active]
-            beads = None if self._beads is None else [self._beads[k] for k in active]
-            try:
-                lt = coef.log_merge_coefficient(bends, incoming=beads, outgoing=self._out)
-            except UnsupportedJunctionError:
-                if beads is None:
-                    impulses = coef.merge_impulses(bends)
-                else:
-                    a = [math.exp(coef.log_prefactor(bd) - coef.log_prefactor(beads[0])) for bd in beads]
-                    impulses = coef.merge_impulses(bends, [bd.mass / self._out.mass for bd in beads], a)
-                del active[min(range(len(active)), key=lambda q: impulses[q])]
-                continue
-            self[mask] = (lt, sum(1 << q for q in active))
-            return self[mask]
-        self[mask] = (None, 0)
-        return self[mask]
-
-
 def propagate(
     G: nx.DiGraph | CompiledScene,
     *,
@@ -460,17 +235,55 @@ def propagate(
     if isinstance(max_pulses, bool) or not isinstance(max_pulses, int) or max_pulses < 1:
         raise GranularGraphError(f"propagate: max_pulses must be an integer >= 1, got {max_pulses!r}")
     log_prune = math.log(prune_rtol) if prune_rtol > 0 else -math.inf
-    log_len, log_speed, log_width = scene.log_length, scene.log_speed, scene.log_width
+    incident = {}
+    for src in scene.sources:
+        exc = resolve_source(src.bead, src.amplitude, src.striker_velocity, src.time,
+                             amplitude=amplitude, striker_velocity=striker_velocity)
+        incident[src.node] = (exc.amplitude, exc.time)
+    settings = {"amplitude_rtol": amplitude_rtol, "merge_window": merge_window,
+                "prune_rtol": prune_rtol, "max_pulses": max_pulses}
+    if leading_only:
+        res = engine.leading_pass(scene, [math.log(a) for a, _ in incident.values()],
+                                  [t for _, t in incident.values()], amplitude_rtol=amplitude_rtol,
+                                  merge_window=merge_window)
+        carried = [[c] for c in res.chains]
+        # one pulse per chain, so the pulses that formed a merge's leading pulse are its input positions
+        merges = {rec.node: tuple(scene.edges[rec.chains_in[r]] for r in res.merges[rec.node][1])
+                  for rec in scene.records_of(Merge)}
+        return _result(scene, carried, incident, True, {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0},
+                       settings, merges)
+    return _trailing(scene, incident, amplitude_rtol, merge_window, log_prune, max_pulses, settings)
+
+
+def _result(scene, carried, incident, leading_only, dropped, settings, merges) -> Propagation:
+    exit_rows = []
+    for rec in scene.exits:
+        lf, _, t1, w = carried[rec.chain_in][0]
+        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": w[0], "C": w[1], "M": w[2]}))
+    order = {n: k for k, n in enumerate(scene.graph)}
+    exit_rows.sort(key=lambda row: order[row.node])
+    return Propagation(
+        chains={e: tuple(Pulse(*p) for p in carried[i]) for i, e in enumerate(scene.edges)},
+        exits=tuple(exit_rows),
+        incident=incident,
+        leading_only=leading_only,
+        n_pulses=sum(len(p) for p in carried),
+        dropped=dropped,
+        settings=settings,
+        merges=merges,
+    )
+
+
+def _trailing(scene, incident, amplitude_rtol, merge_window, log_prune, max_pulses, settings) -> Propagation:
+    """The pass with trailing trains: every chain carries a train of pulses, merged by the engine's rule."""
+    log_travel, log_duration = scene.log_travel, scene.log_duration
     departing: list = [None] * len(scene.edges)  # per chain: [(logF, t_start, word)] by time
     carried: list = [None] * len(scene.edges)
     dropped = {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0}
     merges: dict = {}
-    exit_rows = []
-    incident = {}
 
     def arrive(i):
-        lf_t = log_len[i] - log_speed[i]
-        out = [(lf, t0, t0 + math.exp(lf_t - lf / 6.0), w) for lf, t0, w in departing[i]]
+        out = [(lf, t0, engine.arrival(t0, lf, log_travel[i]), w) for lf, t0, w in departing[i]]
         carried[i] = out
         return out
 
@@ -478,15 +291,15 @@ def propagate(
         # A total order (time, then size, then path) so that mirror-image chains,
         # which carry identical pulses in another input order, stay identical.
         pulses.sort(key=lambda p: (p[1], -p[0], p[2]))
-        if leading_only or len(pulses) == 1:
-            departing[i] = pulses[:1]
+        if len(pulses) == 1:
+            departing[i] = pulses
             return
-        width = log_width[i] - log_speed[i]
         kept = [pulses[0]]
         for p in pulses[1:]:
             q = kept[-1]
             # The leading pulse is never coalesced, so it is the leading pass's pulse.
-            if len(kept) > 1 and p[1] - q[1] <= merge_window * math.exp(width - max(p[0], q[0]) / 6.0):
+            if len(kept) > 1 and p[1] - q[1] <= merge_window * math.exp(log_duration[i]
+                                                                        - max(p[0], q[0]) * engine.SPEED):
                 dropped["coalesced"] += 1
                 # Equal pulses reached by different paths differ by round-off; keeping the earlier
                 # one unless the later is larger beyond it makes the choice scale-invariant.
@@ -503,96 +316,32 @@ def propagate(
             pulses = [pulses[0]] + sorted(rest, key=lambda p: (p[1], -p[0], p[2]))
         departing[i] = pulses
 
-    for n, kind, payload in scene.steps:
-        if kind == "source":
-            i, own_amp, own_v, t0, bead = payload
-            if amplitude is not None or striker_velocity is not None:
-                own_amp, own_v = amplitude, striker_velocity
-            if own_amp is not None:
-                f = float(own_amp)
-            else:
-                f = striker_amplitude(bead, DEFAULT_STRIKER_VELOCITY if own_v is None else own_v)
-            incident[n] = (f, t0)
-            departing[i] = [(math.log(f), t0, (0, 0, 0))]
-        elif kind == "corner":
-            i, o, lt = payload
-            depart(o, [(lf + lt, t1, (w[0], w[1] + 1, w[2])) for lf, _, t1, w in arrive(i)])
-        elif kind == "split":
-            i, outs = payload
-            arrived = arrive(i)
-            for o, lt in outs:
-                depart(o, [(lf + lt, t1, (w[0] + 1, w[1], w[2])) for lf, _, t1, w in arrived])
-        elif kind == "merge":
-            inputs, o, table = payload
-            out, parts = _merge(inputs, table, arrive, log_width, log_speed, amplitude_rtol, merge_window)
-            # The first output leads unless a later one leaves earlier (a recombination waits for its last pulse).
-            merges[n] = parts[0] if len(out) == 1 else parts[
-                min(range(len(out)), key=lambda q: (out[q][1], -out[q][0], out[q][2]))]
-            depart(o, out)
+    k_src = 0
+    sources = list(incident.values())
+    for rec in scene.records:
+        if isinstance(rec, FanOut):
+            arrived = arrive(rec.chain_in)
+            c = rec.word_index
+            for o, lt in zip(rec.chains_out, rec.log_coefficients):
+                depart(o, [(lf + lt, t1, tuple(x + 1 if q == c else x for q, x in enumerate(w)))
+                           for lf, _, t1, w in arrived])
+        elif isinstance(rec, Merge):
+            p = engine.Pulses([], [], [], [])
+            for q, i in enumerate(rec.chains_in):
+                for lf, _, t1, w in arrive(i):
+                    p.t.append(t1)
+                    p.lf.append(lf)
+                    p.w.append(w)
+                    p.chain.append(q)
+            outs = engine.merge_pulses(p, [log_duration[i] for i in rec.chains_in], list(rec.log_fallback),
+                                       rec.table, amplitude_rtol, merge_window)
+            _, who = engine.first_out(outs)[3]
+            merges[rec.node] = tuple(scene.edges[rec.chains_in[p.chain[r]]] for r in who)
+            depart(rec.chain_out, [(lf, t, w) for valid, lf, t, w, _ in outs if valid])
+        elif isinstance(rec, Source):
+            a, t0 = sources[k_src]
+            departing[rec.chain_out] = [(math.log(a), t0, (0, 0, 0))]
+            k_src += 1
         else:
-            i, pos, r = payload
-            lf, _, t1, w = arrive(i)[0]
-            exit_rows.append(ExitRow(n, pos, r, math.exp(lf), lf, t1, {"S": w[0], "C": w[1], "M": w[2]}))
-    order = {n: k for k, n in enumerate(scene.graph)}
-    exit_rows.sort(key=lambda row: order[row.node])
-    chains = {e: tuple(Pulse(*p) for p in carried[i]) for i, e in enumerate(scene.edges)}
-    return Propagation(
-        chains=chains,
-        exits=tuple(exit_rows),
-        incident=incident,
-        leading_only=leading_only,
-        n_pulses=sum(len(p) for p in carried),
-        dropped=dropped,
-        settings={"amplitude_rtol": amplitude_rtol, "merge_window": merge_window,
-                  "prune_rtol": prune_rtol, "max_pulses": max_pulses},
-        merges=merges,
-    )
-
-
-def _event_order(ev):
-    return ev[0], -ev[1], ev[2]
-
-
-def _merge(inputs, table, arrive, log_width, log_speed, amplitude_rtol, merge_window):
-    """Outgoing pulses of a merge, and for each the incoming chains it came from (first arrival first).
-
-    Equal coincident pulses of different chains recombine with their chains'
-    coefficient; every other pulse passes as through a corner of its own bend.
-    """
-    events = []  # (t_arrival, logF, word, input position)
-    for k, inp in enumerate(inputs):
-        events.extend((t1, lf, w, k) for lf, _, t1, w in arrive(inp[0]))
-    events.sort(key=_event_order)
-    used = [False] * len(events)
-    out, parts = [], []
-    for a, (ta, lfa, wa, ka) in enumerate(events):
-        if used[a]:
-            continue
-        used[a] = True
-        i = inputs[ka][0]
-        window = merge_window * math.exp(log_width[i] - log_speed[i] - lfa / 6.0)
-        group = [a]  # the first matching event of each other chain, in order of arrival
-        mask = 1 << ka
-        for b in range(a + 1, len(events)):
-            tb, lfb, _, kb = events[b]
-            if tb - ta > window:
-                break
-            if not used[b] and not mask >> kb & 1 and abs(lfb - lfa) <= amplitude_rtol:
-                group.append(b)
-                mask |= 1 << kb
-        if len(group) > 1:
-            lt, active = table[mask]
-            if active >> ka & 1:
-                t_out = ta
-                chains = []
-                for b in group:
-                    if active >> events[b][3] & 1:
-                        used[b] = True
-                        t_out = events[b][0]  # in order of arrival: the last is the latest
-                        chains.append(inputs[events[b][3]][3])
-                out.append((lfa + lt, t_out, (wa[0], wa[1], wa[2] + 1)))
-                parts.append(tuple(chains))
-                continue
-        out.append((lfa + inputs[ka][1], ta, (wa[0], wa[1] + 1, wa[2])))
-        parts.append((inputs[ka][3],))
-    return out, parts
+            arrive(rec.chain_in)
+    return _result(scene, carried, incident, False, dropped, settings, merges)

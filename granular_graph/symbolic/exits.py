@@ -62,7 +62,8 @@ import sympy as sp
 from ..coefficients import log_prefactor
 from ..errors import GranularGraphError
 from ..network import validated_layout
-from ..propagation import _compile, propagate
+from ..compile import FanOut, Merge, Source, compile_scene, with_bends
+from ..propagation import propagate
 from .collisions import corner_coefficient, merge_coefficient, split_coefficients
 from .numeric import to_numeric
 from .symbols import F_I, angle_symbol, mass_symbol, prefactor_symbol
@@ -171,8 +172,8 @@ class _Builder:
     def __init__(self, G, L, scene, res):
         self.G, self.L, self.scene, self.res = G, L, scene, res
         values = []
-        for n, kind, _ in scene.steps:
-            for b in scene.bends.get(n, {}).values():
+        for rec in scene.records:
+            for b in getattr(rec, "bends", ()):
                 if abs(b) > _ZERO_BEND and abs(b) not in values:
                     values.append(abs(b))
         self.angle_values = values
@@ -265,24 +266,25 @@ class _Builder:
         srcs = [n for n in self.G if L.kind[n] == "source"]  # insertion order: F_0 is the first source added
         self.source_syms = {s: (F_I if len(srcs) == 1 else sp.Symbol(f"F_{q}")) for q, s in enumerate(srcs)}
         chain = {}
-        for n, kind, _ in scene.steps:
-            ins = [(p, n) for p in L.pred[n]]
-            outs = [(n, s) for s in L.succ[n]]
-            if kind == "source":
-                chain[outs[0]] = Counter({self.source_syms[n]: 1})
-            elif kind == "corner":
-                t = self.corner(self.scene.bends[n][outs[0]], ins[0], outs[0])
-                chain[outs[0]] = chain[ins[0]] + (Counter({t: 1}) if t is not None else Counter())
-            elif kind == "split":
-                for e, t in zip(outs, self.split(n, ins[0], outs)):
-                    chain[e] = chain[ins[0]] + Counter({t: 1})
-            elif kind == "merge":
-                parts = merges[n]
-                if len(parts) == 1:
-                    t = self.corner(self.scene.bends[n][parts[0]], parts[0], outs[0])
+        E = scene.edges
+        for rec in scene.records:  # the compiled records, in topological order
+            if isinstance(rec, Source):
+                chain[E[rec.chain_out]] = Counter({self.source_syms[rec.node]: 1})
+            elif isinstance(rec, FanOut):
+                e_in, outs = E[rec.chain_in], [E[o] for o in rec.chains_out]
+                if len(outs) == 1:
+                    t = self.corner(rec.bends[0], e_in, outs[0])
+                    chain[outs[0]] = chain[e_in] + (Counter({t: 1}) if t is not None else Counter())
                 else:
-                    t = self.merge(n, parts, outs[0])
-                chain[outs[0]] = chain[parts[0]] + (Counter({t: 1}) if t is not None else Counter())
+                    for e, t in zip(outs, self.split(rec.node, e_in, outs)):
+                        chain[e] = chain[e_in] + Counter({t: 1})
+            elif isinstance(rec, Merge):
+                parts, e_out = merges[rec.node], E[rec.chain_out]
+                if len(parts) == 1:
+                    t = self.corner(self.scene.bends[rec.node][parts[0]], parts[0], e_out)
+                else:
+                    t = self.merge(rec.node, parts, e_out)
+                chain[e_out] = chain[parts[0]] + (Counter({t: 1}) if t is not None else Counter())
         return chain
 
 
@@ -340,7 +342,7 @@ def exit_forms(
     (F_i*T_S, log(F_i) - 6*log(2*cos(alpha)**2 + 1)/5 + 6*log(cos(alpha))/5 + 6*log(2)/5)
     """
     L = validated_layout(G)
-    scene = _compile(G, L)
+    scene = compile_scene(G)
     settings = {"amplitude_rtol": amplitude_rtol, "merge_window": merge_window}
     res = propagate(scene, **settings)
     b = _Builder(G, L, scene, res)
@@ -373,7 +375,7 @@ def exit_forms(
 def _validity(G, L, scene, b, chains, logs, materials, sources, settings, grid):
     """exit -> {angle name: (low, high)}; see the module docstring."""
     base = dict(zip(b.angle_syms, b.angle_values))
-    exits = [n for n, kind, _ in scene.steps if kind == "exit"]
+    exits = [r.node for r in scene.exits]
     memo: dict = {}
 
     def structures(values):
@@ -383,7 +385,7 @@ def _validity(G, L, scene, b, chains, logs, materials, sources, settings, grid):
             bends = {n: {e: math.copysign(by_value.get(abs(x), abs(x)), x) for e, x in bb.items()}
                      for n, bb in scene.bends.items()}
             try:
-                res = propagate(_compile(G, L, bends), **settings)
+                res = propagate(with_bends(scene, bends), **settings)
                 memo[key] = {x: _provenance(L, res.merges, x) for x in exits}
             except GranularGraphError:  # a split stops pushing a branch: the structure ends
                 memo[key] = {x: None for x in exits}
@@ -444,9 +446,8 @@ def _crossings(scene, chains, numeric_logs, sources, base, sym, points: int = 40
 
     found = []
     L = scene.graph
-    for n, kind, _ in scene.steps:
-        if kind != "merge":
-            continue
+    for rec in scene.records_of(Merge):
+        n = rec.node
         ins = [(p, n) for p in L.predecessors(n)]
         values = [log_amp(chains[e]) for e in ins]
         for i in range(len(ins)):

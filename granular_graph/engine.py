@@ -1,0 +1,384 @@
+r"""The leading-pass engine: travel, fan-out and the merge rule, once, for one design or many.
+
+Contract
+--------
+:func:`leading_pass` walks the records of a compiled scene
+(:mod:`granular_graph.compile`) in topological order and carries the leading
+pulse of every chain: its log amplitude, the time it leaves the chain's first
+junction bead and its path word (counts of splits, corners and
+recombinations).  The same code runs on
+
+* one design (:data:`SCALAR`: Python floats; :func:`~granular_graph.propagation.propagate`),
+* a batch of designs (:data:`ARRAY`: every per-chain and per-junction number is a
+  numpy row over designs; :mod:`granular_graph.batch`, :mod:`granular_graph.screening`),
+* or the junctions of one lattice level (:mod:`granular_graph.lattice`),
+
+so the three give the same numbers bit for bit.  :func:`merge_pulses` is the
+merge rule; the trailing-train pass of ``propagate`` calls it too, with all
+the pulses of every incoming chain.
+
+Physics
+-------
+* A pulse of log amplitude ``lf`` crosses a chain in
+  ``exp(log L - c - s lf)``, ``s = HERTZ.speed_exponent`` (V ~ F^(1/6)).
+* At a fan-out every pulse goes down branch j with its coefficient T_j; a
+  split adds to the word's first count, a corner (one branch) to the second.
+* The merge rule: pulses are taken in order of arrival (time, then the larger,
+  then the smaller word).  The first unused pulse ``a`` groups with the first
+  unused pulse of every other chain that is equal to it (``|log F_b - log F_a|
+  <= amplitude_rtol``) and coincides with it (``t_b - t_a <= merge_window`` times
+  a's pulse duration).  If two or more are grouped and the merge's recombination
+  table admits ``a`` among the chains that push, they recombine with that
+  subset's coefficient, leaving when the last of them arrives; otherwise ``a``
+  passes alone through the corner of its own bend ("corner fallback").  The
+  leading outgoing pulse is the first to leave.
+
+Examples
+--------
+>>> from granular_graph.compile import compile_scene
+>>> from granular_graph.topologies import paper_network
+>>> import math
+>>> scene = compile_scene(paper_network(2))
+>>> res = leading_pass(scene, [math.log(48.7)], [0.0])
+>>> [(round(math.exp(lf), 4), w) for lf, t, w in res.exits]
+[(12.7977, (2, 2, 0)), (24.3274, (2, 1, 1)), (12.7977, (2, 2, 0))]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .compile import CompiledScene, Exit, FanOut, Merge, Source
+from .contact import HERTZ
+
+__all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "arrival", "before", "merge_pulses",
+           "leading_pass", "SPEED"]
+
+SPEED = HERTZ.speed_exponent
+"""The solitary-wave speed grows as F**SPEED (1/6 for Hertz)."""
+
+
+class Ops:
+    """The few operations the engine needs, on Python scalars (the base class) or numpy rows."""
+
+    scalar = True
+    exp = staticmethod(math.exp)
+
+    @staticmethod
+    def where(c, a, b):
+        return a if c else b
+
+    @staticmethod
+    def not_(c):
+        return not c
+
+    @staticmethod
+    def rows(values):
+        """A list indexed per element: ``rows(v)[idx]`` is, per element, the entry ``idx`` chooses."""
+        return values
+
+    @staticmethod
+    def table(table, mask):
+        """``(log T, mask of the chains taking part)`` of a recombination subset (0.0, 0 if none)."""
+        lt, active = table[mask]
+        return (0.0, 0) if lt is None else (lt, active)
+
+    @staticmethod
+    def order(t, lf, w):
+        """Input positions in order of arrival: time, then the larger, then the smaller word, then position."""
+        return sorted(range(len(t)), key=lambda q: (t[q], -lf[q], w[q][0], w[q][1], w[q][2]))
+
+    @staticmethod
+    def zeros_like(x):
+        return 0
+
+
+class _ArrayOps(Ops):
+    scalar = False
+    exp = staticmethod(np.exp)
+    where = staticmethod(np.where)
+    not_ = staticmethod(np.logical_not)
+
+    @staticmethod
+    def rows(values):
+        return _Rows(values)
+
+    @staticmethod
+    def table(table, mask):
+        return table[mask]
+
+
+    @staticmethod
+    def order(t, lf, w):
+        if len(t) == 2:  # the common case, from the rule's own comparison
+            first = before(t[0], lf[0], w[0], t[1], lf[1], w[1])
+            return [np.where(first, 0, 1), np.where(first, 1, 0)]
+        T = np.asarray(np.broadcast_arrays(*t))
+        keys = [np.broadcast_to(np.arange(len(t)).reshape((-1,) + (1,) * (T.ndim - 1)), T.shape)]
+        keys += [np.broadcast_to(np.asarray([x[c] for x in w]), T.shape) for c in (2, 1, 0)]
+        keys += [np.broadcast_to(-np.asarray(lf), T.shape), T]
+        return list(np.lexsort(keys, axis=0))
+
+    @staticmethod
+    def zeros_like(x):
+        return np.zeros(np.shape(x), dtype=np.int64)
+
+
+class _Rows(list):
+    """A list of per-element rows, indexed per element by a row of indices (gather and scatter)."""
+
+    def __getitem__(self, idx):
+        if isinstance(idx, (int, np.integer)):
+            return list.__getitem__(self, idx)
+        # a chain of where()s: for the few inputs of a merge, much faster than np.choose
+        out = list.__getitem__(self, 0)
+        for r in range(1, len(self)):
+            out = np.where(idx == r, list.__getitem__(self, r), out)
+        return out
+
+    def __setitem__(self, idx, value):
+        if isinstance(idx, (int, np.integer)):
+            list.__setitem__(self, idx, value)
+            return
+        for r in range(len(self)):
+            list.__setitem__(self, r, np.where(idx == r, value, list.__getitem__(self, r)))
+
+
+SCALAR = Ops()
+"""Engine operations on one design (Python floats)."""
+ARRAY = _ArrayOps()
+"""Engine operations on numpy rows (one element per design, or per junction of a lattice level)."""
+
+
+class DenseTable:
+    """A recombination table as arrays, for :data:`ARRAY`: ``log_t[mask]`` and ``active[mask]``.
+
+    ``log_t`` and ``active`` have shape ``(2**k,)`` (one table for every element) or
+    ``(2**k, B)`` (one per design); entries that do not recombine hold 0.0 and 0.
+    """
+
+    def __init__(self, log_t, active):
+        self.log_t, self.active = np.asarray(log_t, dtype=float), np.asarray(active, dtype=np.int64)
+
+    @classmethod
+    def of(cls, tables, k: int) -> "DenseTable":
+        """Stack the :class:`~granular_graph.compile.Recombination` tables of B designs."""
+        lt = np.zeros((1 << k, len(tables)))
+        act = np.zeros((1 << k, len(tables)), dtype=np.int64)
+        for mask in range(1 << k):
+            if bin(mask).count("1") < 2:
+                continue
+            for b, t in enumerate(tables):
+                x, a = t[mask]
+                if x is not None:
+                    lt[mask, b], act[mask, b] = x, a
+        return cls(lt, act)
+
+    def __getitem__(self, mask):
+        if self.log_t.ndim == 1:
+            return self.log_t[mask], self.active[mask]
+        cols = np.arange(self.log_t.shape[1])
+        return self.log_t[mask, cols], self.active[mask, cols]
+
+    def take(self, cols) -> "DenseTable":
+        """The tables of designs ``cols`` (a chunk of a batch)."""
+        return self if self.log_t.ndim == 1 else DenseTable(self.log_t[:, cols], self.active[:, cols])
+
+
+def arrival(t_start, lf, log_travel, ops: Ops = SCALAR):
+    """Time the pulse reaches the far end of a chain: ``t_start + exp(log_travel - SPEED lf)``.
+
+    ``log_travel`` is ``log L - c`` of the chain (its travel time at 1 N, logged).
+    """
+    return t_start + ops.exp(log_travel - lf * SPEED)
+
+
+def before(t1, lf1, w1, t2, lf2, w2):
+    """Pulse 1 arrives (or leaves) before pulse 2: earlier, then larger, then the smaller word (ties: True)."""
+    tie = t1 == t2
+    if not (tie if type(tie) is bool else tie.any()):
+        return t1 < t2  # no tie in time anywhere: the rest of the order is not needed
+    (s1, c1, m1), (s2, c2, m2) = w1, w2
+    word_le = (s1 < s2) | ((s1 == s2) & ((c1 < c2) | ((c1 == c2) & (m1 <= m2))))
+    return (t1 < t2) | ((t1 == t2) & ((lf1 > lf2) | ((lf1 == lf2) & word_le)))
+
+
+@dataclass
+class Pulses:
+    """Pulses meeting at a merge: per pulse its arrival time, log amplitude, word and input position.
+
+    ``chain`` None: one pulse per incoming chain, in input order.
+    """
+
+    t: list
+    lf: list
+    w: list
+    chain: list
+
+
+def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: float, merge_window: float,
+                 ops: Ops = SCALAR) -> list:
+    """The merge rule: outgoing pulses of a merge from its arriving pulses.
+
+    Parameters
+    ----------
+    p : Pulses
+        The arriving pulses (any number per incoming chain; with :data:`ARRAY`, one
+        per chain, every entry a row).
+    log_duration : list
+        Per input position, log of the pulse duration at 1 N (``log width - c``).
+    log_fallback : list
+        Per input position, the log coefficient of its corner fallback.
+    table : Recombination or DenseTable
+        The merge's recombination table.
+    amplitude_rtol, merge_window : float
+        See the module docstring.
+
+    Returns
+    -------
+    list of (valid, lf, t, word, parts)
+        One entry per group, in order of arrival of its first pulse (with
+        :data:`ARRAY`, one per pulse, ``valid`` False per element where that
+        pulse went out in an earlier group); ``parts`` is the bit mask of the
+        input positions that formed it, and with :data:`SCALAR` the pair
+        ``(mask, indices of the pulses that formed it in order of arrival)``; :func:`leading_pass` records what the leading pulse of each merge got.
+    """
+    order = ops.order(p.t, p.lf, p.w)
+    T, LF, dur, fallback = ops.rows(p.t), ops.rows(p.lf), ops.rows(log_duration), ops.rows(log_fallback)
+    CH = ops.rows(p.chain) if p.chain is not None else None
+    W = None if ops.scalar else [ops.rows([w[c] for w in p.w]) for c in range(3)]
+    used = ops.rows([False] * len(p.t))
+    out = []
+    for q, a in enumerate(order):
+        skip = used[a]
+        if skip if ops.scalar else skip.all():
+            continue
+        live = ops.not_(skip)
+        ta, lfa, ka = T[a], LF[a], a if CH is None else CH[a]
+        window = merge_window * ops.exp(dur[ka] - lfa * SPEED)
+        mask = 1 << ka
+        group = []  # (pulse, its chain, its time, grouped?) of the later pulses that join a's group
+        for b in order[q + 1:]:
+            tb = T[b]
+            if ops.scalar and tb - ta > window:
+                break  # in order of arrival: no later pulse coincides either
+            kb = b if CH is None else CH[b]
+            g = live & ops.not_(used[b]) & ((mask >> kb & 1) == 0) & (tb - ta <= window) & \
+                (abs(LF[b] - lfa) <= amplitude_rtol)
+            if ops.scalar and not g:
+                continue
+            mask = mask | ops.where(g, 1 << kb, 0)
+            group.append((b, kb, tb, g))
+        lt, active = ops.table(table, mask)
+        rec = live & (mask != (1 << ka)) & ((active >> ka & 1) == 1)
+        # The recombined pulse leaves when the last of the chains taking part arrives.
+        last, who = ta, [a]
+        for b, kb, tb, g in group:
+            member = g & rec & ((active >> kb & 1) == 1)
+            last = ops.where(member & (tb > last), tb, last)
+            used[b] = used[b] | member
+            if ops.scalar and member:
+                who.append(b)
+        used[a] = used[a] | live
+        lf_out = ops.where(rec, lfa + lt, lfa + fallback[ka])
+        t_out = ops.where(rec, last, ta)
+        wa = p.w[a] if ops.scalar else [Wc[a] for Wc in W]
+        w_out = (wa[0], wa[1] + ops.not_(rec) * 1, wa[2] + rec * 1)
+        parts = ops.where(rec, active, 1 << ka)
+        if ops.scalar:  # which pulses formed it, in order of arrival (for the trailing pass's record)
+            parts = (parts, who)
+        out.append((live, lf_out, t_out, w_out, parts))
+    return out
+
+
+def first_out(outs, ops: Ops = SCALAR):
+    """The leading outgoing pulse: the first to leave among the valid outputs of :func:`merge_pulses`."""
+    _, lf, t, w, parts = outs[0]
+    for valid, lf2, t2, w2, parts2 in outs[1:]:
+        take = valid & ops.not_(before(t, lf, w, t2, lf2, w2))
+        lf, t, parts = ops.where(take, lf2, lf), ops.where(take, t2, t), ops.where(take, parts2, parts)
+        w = tuple(ops.where(take, b, a) for a, b in zip(w, w2))
+    return lf, t, w, parts
+
+
+@dataclass(frozen=True)
+class LeadingResult:
+    """What :func:`leading_pass` carries.
+
+    Attributes
+    ----------
+    chains : list
+        Per chain ``(lf, t_start, t_end, word)`` of its leading pulse (None if no pulse reached it).
+    exits : list
+        Per :class:`~granular_graph.compile.Exit` record, in record order, ``(lf, t, word)``.
+    merges : dict
+        ``merge node -> bit mask of the input positions that formed its leading pulse``.
+    """
+
+    chains: list
+    exits: list
+    merges: dict
+
+
+def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: float = 1e-6,
+                 merge_window: float = 0.1, ops: Ops = SCALAR, log_travel=None, log_duration=None) -> LeadingResult:
+    """The leading pulse of every chain and exit of ``scene``.
+
+    Parameters
+    ----------
+    scene : CompiledScene
+        Its records (for :data:`ARRAY`, records whose numbers are rows over designs,
+        as :func:`granular_graph.batch.stack` makes them).
+    log_incident, t0 : sequence
+        Per :class:`~granular_graph.compile.Source` record, in record order: log of
+        its incident amplitude (N) and its start time (s) -- floats or rows.
+    amplitude_rtol, merge_window : float
+        The merge rule's tolerances (see the module docstring).
+    ops : Ops
+        :data:`SCALAR` or :data:`ARRAY`.
+    log_travel, log_duration : sequence, optional
+        Per chain ``log L - c`` and ``log width - c``; default from ``scene``.
+    """
+    if log_travel is None:
+        log_travel = scene.log_travel
+    if log_duration is None:
+        log_duration = scene.log_duration
+    E = len(scene.edges)
+    chains: list = [None] * E
+    lf: list = [None] * E
+    ts: list = [None] * E
+    word: list = [None] * E
+    exits, merges = [], {}
+    k_src = 0
+
+    def arrive(i):
+        t1 = arrival(ts[i], lf[i], log_travel[i], ops)
+        chains[i] = (lf[i], ts[i], t1, word[i])
+        return lf[i], t1, word[i]
+
+    for rec in scene.records:
+        kind = type(rec)
+        if kind is FanOut:
+            f, t, (s, c, m) = arrive(rec.chain_in)
+            w = (s + 1, c, m) if rec.word_index == 0 else (s, c + 1, m)
+            for o, lt in zip(rec.chains_out, rec.log_coefficients):
+                lf[o], ts[o], word[o] = f + lt, t, w
+        elif kind is Merge:
+            got = [arrive(i) for i in rec.chains_in]
+            p = Pulses([g[1] for g in got], [g[0] for g in got], [g[2] for g in got], None)
+            outs = merge_pulses(p, [log_duration[i] for i in rec.chains_in], rec.log_fallback, rec.table,
+                                amplitude_rtol, merge_window, ops)
+            o = rec.chain_out
+            lf[o], ts[o], word[o], merges[rec.node] = first_out(outs, ops)
+        elif kind is Source:
+            o = rec.chain_out
+            lf[o], ts[o] = log_incident[k_src], t0[k_src]
+            z = ops.zeros_like(lf[o])
+            word[o] = (z, z, z)
+            k_src += 1
+        else:  # Exit
+            exits.append(arrive(rec.chain_in))
+    return LeadingResult(chains, exits, merges)
