@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import networkx as nx
 
 from .dem.analysis import chain_amplitude, exit_amplitude
-from .dem.simulate import DemResult, simulate
+from .dem import DemResult, simulate
 from .propagation import Propagation, propagate
 
 __all__ = ["CrossValidation", "cross_validate", "format_comparison"]
@@ -70,7 +70,8 @@ def cross_validate(G: nx.DiGraph, *, dem: DemResult | None = None, leading_only:
     G : networkx.DiGraph
     dem : DemResult, optional
         A finished DEM run of ``G`` to reuse; otherwise one is run with
-        ``simulate_options`` (see :func:`~granular_graph.dem.simulate.simulate`).
+        ``simulate_options`` (see :func:`~granular_graph.dem.simulate.simulate`),
+        configured from the analytic result (its ``expected=``).
     leading_only : bool
         Passed to :func:`~granular_graph.propagation.propagate`.
 
@@ -82,8 +83,14 @@ def cross_validate(G: nx.DiGraph, *, dem: DemResult | None = None, leading_only:
     True
     """
     if dem is None:
-        dem = simulate(G, **simulate_options)
-    analytic = propagate(G, **dem.settings["excitation"], leading_only=leading_only)
+        # The analytic result first: the DEM then takes its thresholds, time step and end time
+        # from it (simulate's expected=) instead of from its own estimate.
+        excitation = {k: simulate_options[k] for k in ("amplitude", "striker_velocity")
+                      if simulate_options.get(k) is not None}
+        analytic = propagate(G, **excitation, leading_only=leading_only)
+        dem = simulate(G, expected=analytic, **simulate_options)
+    else:
+        analytic = propagate(G, **dem.settings["excitation"], leading_only=leading_only)
     t0 = dem.source_time()
     exits = []
     for row in analytic.exits:

@@ -1,19 +1,16 @@
-"""Materials, beads and Hertz contact stiffness.
+"""Materials and beads.
 
 Contract
 --------
 * :class:`Material` and :class:`Bead` are frozen, validated dataclasses in SI
   units (kg/m^3, Pa, m).
-* :func:`hertz_stiffness` is the seed's contact stiffness
-
-  .. math:: K_{ij} = \\frac{4}{3}\\left(\\frac{1-\\nu_i^2}{E_i}
-            + \\frac{1-\\nu_j^2}{E_j}\\right)^{-1}
-            \\left(\\frac{R_i R_j}{R_i + R_j}\\right)^{1/2},
-
-  with the contact force :math:`F = K \\delta^{3/2}`.  A wall is a body of
-  infinite radius, for which the radius factor tends to :math:`R_i`.
 * Presets quote their source; ``MATERIALS`` maps preset names (as used in
   scene files) to materials.
+* The contact stiffness of two bodies belongs to the contact law:
+  :func:`~granular_graph.contact.hertz_stiffness`,
+  :func:`~granular_graph.contact.bead_bead_stiffness` and
+  :func:`~granular_graph.contact.bead_wall_stiffness` live in
+  :mod:`granular_graph.contact` and are re-exported here for older imports.
 """
 
 from __future__ import annotations
@@ -21,8 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from .contact import bead_bead_stiffness, bead_wall_stiffness, hertz_stiffness
 from .errors import MaterialError
 
 __all__ = [
@@ -144,7 +140,7 @@ class Bead:
     @property
     def mass(self) -> float:
         """m = rho pi D^3 / 6 in kg."""
-        return self.material.density * math.pi * self.diameter**3 / 6.0
+        return self.material.density * math.pi * self.diameter**3 / 6  # the sphere volume pi D^3 / 6
 
 
 STEEL_420C = Material(
@@ -187,56 +183,3 @@ def get_material(name: str) -> Material:
             f"unknown material {name!r}; valid presets: {', '.join(sorted(MATERIALS))}"
         ) from None
 
-
-def hertz_stiffness(compliance_i, radius_i, compliance_j, radius_j):
-    """Hertz stiffness K_ij of two bodies from their compliances and radii.
-
-    Parameters
-    ----------
-    compliance_i, compliance_j : float or ndarray
-        (1 - nu^2) / E of each body, in 1/Pa.
-    radius_i, radius_j : float or ndarray
-        Radii in metres; ``numpy.inf`` for a flat wall.
-
-    Returns
-    -------
-    float or ndarray
-        K in N/m^(3/2), such that F = K delta^(3/2).
-
-    Examples
-    --------
-    Two identical spheres give K = E sqrt(2R) / (3 (1 - nu^2)):
-
-    >>> import math
-    >>> c = (1 - 0.28**2) / 200e9
-    >>> K = hertz_stiffness(c, 0.00475, c, 0.00475)
-    >>> math.isclose(K, 200e9 * math.sqrt(0.0095) / (3 * (1 - 0.28**2)))
-    True
-    """
-    ci, ri, cj, rj = (x if isinstance(x, float) else np.asarray(x, dtype=float)
-                      for x in (compliance_i, radius_i, compliance_j, radius_j))
-    # 1/(1/Ri + 1/Rj) is the reduced radius; it tends to Ri for a wall (Rj = inf).
-    k = (4.0 / 3.0) / (ci + cj) * np.sqrt(1.0 / (1.0 / ri + 1.0 / rj))
-    return float(k) if np.ndim(k) == 0 else k
-
-
-def bead_bead_stiffness(a: Bead, b: Bead) -> float:
-    """Hertz stiffness of the contact of two beads (the seed's K_ij).
-
-    Examples
-    --------
-    >>> round(bead_bead_stiffness(DEFAULT_BEAD, DEFAULT_BEAD) / 1e9, 4)
-    7.0506
-    """
-    return hertz_stiffness(a.material.compliance, a.radius, b.material.compliance, b.radius)
-
-
-def bead_wall_stiffness(bead: Bead, wall: Material) -> float:
-    """Hertz stiffness of a bead against a flat wall (a body of infinite radius).
-
-    Examples
-    --------
-    >>> round(bead_wall_stiffness(DEFAULT_BEAD, VEROCLEAR) / 1e6, 2)
-    258.41
-    """
-    return hertz_stiffness(bead.material.compliance, bead.radius, wall.compliance, math.inf)

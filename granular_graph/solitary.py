@@ -7,7 +7,9 @@ scalars or numpy arrays of amplitudes.  An *amplitude* ``F`` is always the
 seed's **particle force** (the mean of the two contact forces on a bead, peak
 over time).  The long-wave theory is written in the **maximum contact force**
 ``F_m``; :func:`contact_from_particle` / :func:`particle_from_contact` are the
-one place that converts between them.
+one place that converts between them.  The contact law and every exponent
+(``F^(1/6)``, ``F^(5/6)``, ``v^(6/5)``, ...) are read from
+:data:`granular_graph.contact.HERTZ`, never typed in here.
 
 Derivation (Nesterenko's long-wave solution)
 --------------------------------------------
@@ -58,8 +60,8 @@ Striker
 collision of the striker (mass ``m_s``) with the quasi-particle at rest, the
 same model the junction coefficients use: :math:`V_{eff} = 2m_s v_0/(m_s +
 m_{eff})`, hence :math:`F\propto v_0^{6/5}`.  For the seed's steel bead and
-striker at 0.44 m/s it gives 49.32 N; the exact discrete chain gives 49.37 N and
-the seed quotes 48.7 N.
+striker (:data:`~granular_graph.excitation.DEFAULT_STRIKER_VELOCITY`) it gives
+49.32 N; the exact discrete chain gives 49.37 N and the seed quotes 48.7 N.
 """
 
 from __future__ import annotations
@@ -69,7 +71,8 @@ import math
 import numpy as np
 
 from .errors import ExcitationError
-from .materials import Bead, bead_bead_stiffness
+from .contact import HERTZ, bead_bead_stiffness
+from .materials import Bead
 
 __all__ = [
     "WIDTH_DIAMETERS",
@@ -95,6 +98,7 @@ __all__ = [
     "amplitude_from_effective_velocity",
     "momentum",
     "energy",
+    "amplitude_from_energy",
     "striker_amplitude",
 ]
 
@@ -178,7 +182,7 @@ def max_strain(bead: Bead, amplitude):
     """Peak strain xi_m = delta_m / D = (F_m / (K D^(3/2)))^(2/3) of the wave."""
     fm = _amplitude(amplitude) / PARTICLE_TO_CONTACT
     k = bead_bead_stiffness(bead, bead)
-    return _out((fm / (k * bead.diameter**1.5)) ** (2.0 / 3.0))
+    return _out((fm / (k * bead.diameter**HERTZ.exponent)) ** HERTZ.strain_exponent)
 
 
 def long_wave_speed(bead: Bead, amplitude):
@@ -186,7 +190,8 @@ def long_wave_speed(bead: Bead, amplitude):
 
     Equal to 0.6802 (2E/(D(1-nu^2)))^(1/3) F_m^(1/6) rho^(-1/2).
     """
-    return _out(2.0 / math.sqrt(5.0) * sound_constant(bead) * np.asarray(max_strain(bead, amplitude)) ** 0.25)
+    xi_m = np.asarray(max_strain(bead, amplitude))
+    return _out(2.0 / math.sqrt(5.0) * sound_constant(bead) * xi_m**HERTZ.wave_strain_speed_exponent)
 
 
 def _log_speed_offset(bead: Bead) -> float:
@@ -194,7 +199,8 @@ def _log_speed_offset(bead: Bead) -> float:
     k = bead_bead_stiffness(bead, bead)
     return (
         math.log(DISCRETE_SPEED_RATIO * 2.0 / math.sqrt(5.0) * sound_constant(bead))
-        - (math.log(PARTICLE_TO_CONTACT) + math.log(k) + 1.5 * math.log(bead.diameter)) / 6.0
+        - (math.log(PARTICLE_TO_CONTACT) + math.log(k) + HERTZ.exponent * math.log(bead.diameter))
+        * HERTZ.speed_exponent
     )
 
 
@@ -211,7 +217,7 @@ def log_wave_speed(bead: Bead, log_amplitude):
     >>> log_wave_speed(DEFAULT_BEAD, math.log(1e-300)) > -1e3
     True
     """
-    return _out(_log_speed_offset(bead) + np.asarray(log_amplitude, dtype=float) / 6.0)
+    return _out(_log_speed_offset(bead) + np.asarray(log_amplitude, dtype=float) * HERTZ.speed_exponent)
 
 
 def wave_speed(bead: Bead, amplitude):
@@ -277,9 +283,10 @@ def amplitude_from_effective_velocity(bead: Bead, velocity):
     """
     v = _amplitude(velocity, "effective velocity")
     # V_eff = V_EFF_RATIO (2/sqrt5) c xi_m^(5/4), inverted for xi_m, then F = ratio K D^(3/2) xi_m^(3/2).
-    xi = (v / (V_EFF_RATIO * 2.0 / math.sqrt(5.0) * sound_constant(bead))) ** 0.8
+    n = HERTZ.exponent
+    xi = (v / (V_EFF_RATIO * 2.0 / math.sqrt(5.0) * sound_constant(bead))) ** (1.0 / (1.0 + HERTZ.wave_strain_speed_exponent))
     k = bead_bead_stiffness(bead, bead)
-    return _out(PARTICLE_TO_CONTACT * k * bead.diameter**1.5 * xi**1.5)
+    return _out(PARTICLE_TO_CONTACT * k * bead.diameter**n * xi**n)
 
 
 def momentum(bead: Bead, amplitude):
@@ -290,6 +297,22 @@ def momentum(bead: Bead, amplitude):
 def energy(bead: Bead, amplitude):
     """Energy of the pulse, m_eff V_eff^2 / 2, in J (grows as F^(5/3))."""
     return _out(0.5 * effective_mass(bead) * np.asarray(effective_velocity(bead, amplitude)) ** 2)
+
+
+def amplitude_from_energy(bead: Bead, pulse_energy):
+    """Inverse of :func:`energy`: the particle force (N) of the pulse carrying ``pulse_energy`` (J).
+
+    The energy grows as ``F**HERTZ.energy_exponent`` (5/3) exactly, so one
+    evaluation at 1 N inverts it.
+
+    Examples
+    --------
+    >>> from granular_graph.materials import DEFAULT_BEAD
+    >>> round(amplitude_from_energy(DEFAULT_BEAD, energy(DEFAULT_BEAD, 48.7)), 9)
+    48.7
+    """
+    e = _amplitude(pulse_energy, "pulse energy")
+    return _out((e / energy(bead, 1.0)) ** (1.0 / HERTZ.energy_exponent))
 
 
 def striker_amplitude(bead: Bead, velocity, *, striker_mass: float | None = None):

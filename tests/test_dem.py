@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from granular_graph import coefficients as coef
-from granular_graph.dem import build_model, kernels, simulate
+from granular_graph.contact import HERTZ
+from granular_graph.dem import Stepper, build_model, simulate
 from granular_graph.dem.analysis import chain_amplitude, exit_amplitude, leading_peak, pulse_train
 from granular_graph.dem.io import read_netcdf
-from granular_graph.dem.simulate import _run_chunk, _State, contact_time
+from granular_graph.dem.wave import contact_time
 from granular_graph.errors import ExcitationError, GeometryError, GranularGraphError, SourceError
 from granular_graph.materials import DEFAULT_BEAD
 from granular_graph.solitary import PARTICLE_TO_CONTACT
@@ -52,23 +53,28 @@ def test_doubling_the_striker_speed_scales_amplitude_by_2_to_6_5_and_speed_by_2_
 
 def test_particle_to_contact_force_ratio_of_the_solitary_wave():
     m = build_model(chain(30), mode="2d")
-    pos, vel, contacts, walls = m.kernel_arrays()
-    st = _State(m.n_beads, np.full(m.n_beads, 1.0), 2)
-    kernels.forces(pos, *contacts, *walls, st.force, st.absf)
     dt = contact_time(0.5 * DEFAULT_BEAD.mass, m.contact_k[0], 0.44) / 1000
+    st = Stepper(m, dt)
     beads = m.chain_beads["source", "exit"]
     probe = beads[15]
     pair = [c for c in range(len(m.contact_i)) if {m.contact_i[c], m.contact_j[c]} == {probe, beads[16]}][0]
     best_particle = best_contact = 0.0
     for _ in range(int(25 * D / 560 / dt / 20)):
-        _run_chunk(0, 20, dt, 0.0, pos, vel, 1 / m.mass, m.mass, contacts, walls, st, np.zeros(0, np.int64), 0,
-                   None, 0, None, 0)
-        delta = m.contact_r[pair] - np.linalg.norm(contacts[4][pair] + pos[m.contact_j[pair]] - pos[m.contact_i[pair]])
-        # (float64 differences suffice here: 40 N overlaps are ~5 um, far above round-off)
-        best_contact = max(best_contact, m.contact_k[pair] * max(delta, 0.0) ** 1.5)
-        best_particle = max(best_particle, math.sqrt(st.f2[probe]))
+        st.step(20)
+        best_contact = max(best_contact, HERTZ.force(m.contact_k[pair], st.overlaps()[pair]))
+        best_particle = max(best_particle, st.particle_force()[probe])
     # sampled every 20 steps: both maxima are within (20 dt / pulse duration)^2 ~ 1e-5 of the peak
     assert best_particle / best_contact == pytest.approx(PARTICLE_TO_CONTACT, rel=1e-4)
+
+
+def test_stepper_leaves_its_model_unchanged_and_matches_simulate():
+    m = build_model(chain(12), mode="3d")
+    vel0 = m.vel.copy()
+    res = simulate(chain(12), mode="3d", t_end=2e-4, dt=1e-7, probes=None)
+    st = Stepper(m, 1e-7).step(res.steps)
+    np.testing.assert_array_equal(m.vel, vel0)
+    np.testing.assert_array_equal(st.pos, res.final_pos)
+    assert st.time == pytest.approx(res.t_end, rel=1e-12)
 
 
 def test_verlet_energy_error_stays_below_1e_minus_6_without_growth(struck_chain):

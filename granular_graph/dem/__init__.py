@@ -1,10 +1,14 @@
 """Discrete element model of a scene: beads, Hertz contacts and channel walls.
 
 ``geometry`` compiles a graph into flat arrays, ``kernels`` integrates them
-(numba), ``simulate`` runs a scene, ``analysis`` reads force histories.
+(numba), ``stepper`` drives the kernels (:class:`Stepper`, the public way to
+step a model), ``wave`` holds the discrete solitary wave and the contact time,
+``simulate`` runs a scene into a ``result``, ``analysis`` reads force histories.
 """
 
 from .geometry import DemModel, build_model
-from .simulate import DemResult, simulate
+from .result import DemResult
+from .simulate import simulate
+from .stepper import Stepper
 
-__all__ = ["DemModel", "build_model", "DemResult", "simulate"]
+__all__ = ["DemModel", "build_model", "DemResult", "simulate", "Stepper"]

@@ -43,10 +43,13 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..errors import ExcitationError, GeometryError, GranularGraphError, SourceError
-from ..materials import VEROCLEAR, Bead, Material, bead_bead_stiffness, bead_wall_stiffness
-from ..network import validated_layout
-from ..solitary import striker_amplitude
+from ..contact import HERTZ, bead_bead_stiffness, bead_wall_stiffness
+from ..errors import GeometryError, GranularGraphError, SourceError
+from ..excitation import resolve_source
+from ..materials import VEROCLEAR, Bead, Material
+from ..network import check_excitation, validated_layout
+from .kernels import Channels, Contacts, Walls
+from .wave import discrete_wave_profile
 
 __all__ = ["DemModel", "build_model", "MODES", "SOURCES", "EXITS"]
 
@@ -137,16 +140,18 @@ class DemModel:
         return _describe(self.labels[i])
 
     def kernel_arrays(self):
-        """(u, vel, contacts, walls) for the kernels, with 3 columns in 3d mode and 2 in 2d mode."""
+        """``(u, vel, Contacts, Walls, Channels)`` for the kernels (:mod:`~granular_graph.dem.kernels`),
+        with 3 columns in 3d mode and 2 in 2d mode.  ``u`` and ``vel`` may share memory with
+        ``disp`` / ``vel``: copy them before integrating (:class:`~granular_graph.dem.stepper.Stepper` does)."""
         dim = 3 if self.mode == "3d" else 2  # 2d: beads never leave the plane
         cols = lambda a: np.ascontiguousarray(a[:, :dim])  # noqa: E731
         sep = self.contact_sep
         c0 = self.contact_r**2 - np.einsum("ij,ij->i", sep, sep)
         c0[self.contact_touch] = 0.0  # touching pairs: exactly no overlap at rest
-        contacts = (self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(sep), c0)
-        walls = (self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap,
-                 np.ascontiguousarray(self.channel_lateral[:, :2]), self.channel_k)
-        return cols(self.disp), cols(self.vel), contacts, walls
+        contacts = Contacts(self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(sep), c0)
+        walls = Walls(self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap)
+        channels = Channels(np.ascontiguousarray(self.channel_lateral[:, :2]), self.channel_k)
+        return cols(self.disp), cols(self.vel), contacts, walls, channels
 
 
 def _describe(lab) -> str:
@@ -181,14 +186,12 @@ class _Beads:
 def _solitary_profile(bead: Bead, amplitude: float):
     """Overlaps (behind the peak bead first) and velocities of an ideal discrete solitary wave.
 
-    Taken from a short 1D run of the kernels themselves, scaled exactly by the
-    Hertz chain's symmetry (overlap ~ F^(2/3), velocity ~ F^(5/6)).
+    Taken from a short 1D run of the kernels themselves (:mod:`~granular_graph.dem.wave`),
+    scaled exactly by the Hertz chain's symmetry (overlap ~ F^(2/3), velocity ~ F^(5/6)).
     """
-    from .simulate import discrete_wave_profile
-
     overlaps, velocities, f_ref = discrete_wave_profile(bead)
     s = amplitude / f_ref
-    return overlaps * s ** (2.0 / 3.0), velocities * s ** (5.0 / 6.0)
+    return overlaps * s**HERTZ.strain_exponent, velocities * s**HERTZ.velocity_exponent
 
 
 def build_model(
@@ -220,9 +223,11 @@ def build_model(
         injected just upstream of each source.
     striker_velocity, amplitude : float, optional
         Override every source's excitation (m/s for a striker, N for an injected
-        wave).  Otherwise each source's own ``striker_velocity`` / ``amplitude``
-        is used, else 0.44 m/s; a striker needs a velocity and an injection an
-        amplitude (an amplitude given for a striker run is converted).
+        wave; give at most one).  Otherwise each source's own ``striker_velocity`` /
+        ``amplitude`` is used, else the default striker
+        (:func:`~granular_graph.excitation.resolve_source` decides, for every
+        model alike); a striker runs at the resolved velocity and an injection
+        carries the resolved amplitude (each converts exactly into the other).
     exit : {"free", "sensor", "extend"}
         Free end beads, a flat sensor wall at every exit, or ``extension_beads``
         more beads beyond every exit.
@@ -249,9 +254,7 @@ def build_model(
         raise GranularGraphError(f"exit must be one of {', '.join(EXITS)}, got {exit!r}")
     if not isinstance(extension_beads, int) or extension_beads < 0:
         raise GranularGraphError(f"extension_beads must be an integer >= 0, got {extension_beads!r}")
-    for name, value in (("striker_velocity", striker_velocity), ("amplitude", amplitude)):
-        if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ExcitationError(f"{name} must be a finite number > 0, got {value!r}")
+    check_excitation("DEM", amplitude=amplitude, striker_velocity=striker_velocity)
     L = validated_layout(G)
     B = _Beads()
     node_bead, chain_beads = {}, {}
@@ -291,27 +294,22 @@ def build_model(
         bead = L.edge_bead[s, child]
         data = G.nodes[s]
         r_s = L.node_bead[s].radius
+        exc = resolve_source(bead, data.get("amplitude"), data.get("striker_velocity"), data.get("time", 0.0),
+                             amplitude=amplitude, striker_velocity=striker_velocity)
         if source == "striker":
-            v = striker_velocity
-            if v is None:
-                f = amplitude if amplitude is not None else data.get("amplitude")
-                v = _striker_for(bead, f) if f is not None else data.get("striker_velocity", 0.44)
+            v = exc.striker_velocity
             # A source's `time` is a free flight: the striker starts v * time further back.
-            back = r_s + bead.radius + v * float(data.get("time", 0.0))
+            back = r_s + bead.radius + v * exc.time
             xy = (L.pos[s][0] - t[0] * back, L.pos[s][1] - t[1] * back)
             k = B.add(xy, bead, ("striker", s), t, vel=(v * t[0], v * t[1]))
             topo_pairs.append((k, sb))
         else:
-            if float(data.get("time", 0.0)) != 0.0:
+            if exc.time != 0.0:
                 raise SourceError(
                     f"source {s!r} starts at time = {data['time']!r} s; an injected wave starts at t = 0 "
                     "(use source='striker' for delayed sources)"
                 )
-            f = amplitude
-            if f is None:
-                v = striker_velocity or data.get("striker_velocity", 0.44)
-                f = data["amplitude"] if "amplitude" in data and striker_velocity is None else striker_amplitude(bead, v)
-            overlaps, velocities = _solitary_profile(bead, float(f))
+            overlaps, velocities = _solitary_profile(bead, exc.amplitude)
             # The whole wave sits on ghost beads upstream of the source (ghost 0 touches it and
             # carries the wave's front), so every graph bead starts at rest with zero overlap.
             prev, dist, shift = sb, r_s + bead.radius, 0.0
@@ -342,12 +340,6 @@ def build_model(
                      {"mode": mode, "source": source, "exit": exit, "wall": wall.name,
                       "extension_beads": extension_beads if exit == "extend" else 0,
                       "corner_backing": corner_backing})
-
-
-def _striker_for(bead: Bead, amplitude: float) -> float:
-    """Striker velocity that launches ``amplitude`` (inverse of solitary.striker_amplitude)."""
-    # F grows as v^(6/5) exactly in the collision model, so one evaluation inverts it.
-    return (amplitude / striker_amplitude(bead, 1.0)) ** (5.0 / 6.0)
 
 
 def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_beads, contact_gap,

@@ -3,292 +3,83 @@ r"""Run a scene bead by bead.
 Contract
 --------
 :func:`simulate` compiles the scene (:mod:`~granular_graph.dem.geometry`),
-chooses the time step and the end time, integrates with the numba kernels and
-returns a frozen :class:`DemResult`.  Only what the scene needs is modelled:
-beads and walls of its chains, the probes asked for, and a run that ends once
-the slowest exit has seen its leading pulse.
+chooses the time step, the end time and the detection thresholds, integrates
+with a :class:`~granular_graph.dem.stepper.Stepper` and returns a frozen
+:class:`~granular_graph.dem.result.DemResult`.  Only what the scene needs is
+modelled: beads and walls of its chains, the probes asked for, and a run that
+ends once the slowest exit has seen its leading pulse.
+
+The DEM stands on its own: it does not run the analytic pass it is meant to
+check.  Its settings come from its own estimate of the leading pulse along
+every path of the scene (below), or, when the caller has an analytic result, from
+``expected=`` (:func:`~granular_graph.compare.cross_validate` passes its own).
+
+Estimate (no ``expected=``)
+    Walking the scene in topological order from every source's pulse
+    (:func:`~granular_graph.excitation.resolve_excitation`), each fan-out of k
+    chains shares the pulse's energy equally (energy ~ F^(5/3), so each
+    branch carries F k^(-3/5)), a junction bead takes the weakest pulse that
+    reaches it, and every junction passed costs a further allowance for its
+    own losses: ``JUNCTION_LOSS`` (0.8) for the speed and end time,
+    ``DETECTION_LOSS`` (0.5) for the thresholds.  A chain's pulse arrives
+    after its path length over the solitary-wave speed at that amplitude
+    (:func:`~granular_graph.solitary.wave_speed`); a node's time is the latest
+    over its incoming chains (the longest path, so every chain's leading pulse
+    is inside the run).  The speed grows only as F^(1/6): a pulse that
+    actually arrives four times weaker than estimated is only 1.26 times
+    slower, which the end time's margin covers (measured: on the seed's
+    networks up to N = 6 at 35 and 45 degrees, lenses, honeycombs, corners up to
+    89 degrees, the last exit's peak comes before 0.9 t_end).  The
+    thresholds err low on purpose: lowering them a hundredfold changes no
+    recorded peak, whereas a threshold above a weak leading pulse would miss it.
 
 Time step
     The shortest Hertz contact time of the scene, for a head-on collision of
     two of its bodies at the expected peak relative velocity v (the larger of
-    the striker velocity and the analytic pass's largest peak bead velocity),
-    :math:`t_c = 2.9432\,\delta_m / v` with :math:`\delta_m = (5\mu v^2/4K)^{2/5}`
-    (mu the reduced mass; a wall has infinite mass), divided by ``safety``
-    (default 1000 steps per contact, which holds the relative energy error of velocity
-    Verlet below 1e-6).  A ``dt`` above ``t_c / 10`` cannot resolve a
-    contact and is refused with the largest safe value.
+    the initial bead velocities, e.g. a striker's, and the peak bead velocity of
+    the strongest pulse a bead can carry: all the energy of the sources
+    upstream of it in one solitary wave, or, with ``expected=``, the analytic
+    pulse), :math:`t_c = 2.9432\,\delta_m / v` with
+    :math:`\delta_m = (5\mu v^2/4K)^{2/5}` (mu the reduced mass; a wall has
+    infinite mass; :func:`~granular_graph.dem.wave.contact_time`), divided by
+    ``safety`` (default 1000 steps per contact, which holds the relative energy
+    error of velocity Verlet below 1e-6).  A ``dt`` above ``t_c / 10`` cannot
+    resolve a contact and is refused with the largest safe value.
 
 End time
-    The analytic arrival time at the slowest exit (plus the extension beads and
-    the injection offset), times 1.1, plus three pulse durations there.
+    The estimated (or analytic) arrival time at the slowest exit (plus the
+    extension beads and the injection offset), times 1.1, plus three pulse
+    durations there.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import sys
 import time
-from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
 
+from ..contact import HERTZ
 from ..errors import GranularGraphError
-from ..materials import VEROCLEAR, Bead, Material
-from ..propagation import propagate
-from ..solitary import peak_particle_velocity, pulse_duration, wave_speed
-from . import kernels
+from ..excitation import resolve_excitation
+from ..materials import DEFAULT_BEAD, VEROCLEAR, Material
+from ..solitary import amplitude_from_energy, energy, peak_particle_velocity, pulse_duration, wave_speed
 from .geometry import DemModel, build_model
+from .result import DemResult
+from .stepper import INTEGRATORS, Stepper, _widen
+from .wave import contact_time, discrete_wave_profile  # noqa: F401  (their old home; re-exported)
 
-__all__ = ["DemResult", "simulate", "contact_time", "discrete_wave_profile", "INTEGRATORS"]
+__all__ = ["DemResult", "Stepper", "simulate", "contact_time", "discrete_wave_profile", "INTEGRATORS",
+           "JUNCTION_LOSS", "DETECTION_LOSS"]
 
-INTEGRATORS = {"verlet": kernels.VERLET, "rk4": kernels.RK4}
 MIN_STEPS_PER_CONTACT = 10
 DEFAULT_SAFETY = 1000.0
-
-
-def contact_time(reduced_mass, stiffness, velocity):
-    """Duration of a head-on Hertz collision, 2.9432 delta_m / v (s).
-
-    Examples
-    --------
-    >>> round(contact_time(1.75e-3, 7.05e9, 0.44) * 1e6, 2)   # two 9.5 mm steel beads at 0.44 m/s
-    34.42
-    """
-    delta_m = (1.25 * np.asarray(reduced_mass) * np.asarray(velocity) ** 2 / np.asarray(stiffness)) ** 0.4
-    t = 2.9432 * delta_m / np.asarray(velocity)
-    return float(t) if np.ndim(t) == 0 else t
-
-
-@dataclass(frozen=True)
-class DemResult:
-    """Result of :func:`simulate`.
-
-    Attributes
-    ----------
-    model : DemModel
-        The arrays that were integrated (initial state).
-    peak_force, peak_time : ndarray, shape (n,)
-        Per bead, the peak particle force (N) of its leading pulse and when (s);
-        NaN where no pulse crossed the detection threshold.
-    probe_beads : ndarray of int
-        Beads whose particle force was recorded; ``probe_t`` (s) and
-        ``probe_force`` (N, shape (len(probe_t), len(probe_beads))) hold it.
-    energy_t, energy : ndarray
-        Total energy (kinetic + contact potentials, J) over time.
-    final_pos, final_vel : ndarray, shape (n, 3)
-        Bead centres and velocities at ``t_end``.
-    dt, t_end : float
-    steps : int
-    wall_time_s : float
-    integrator : str
-    """
-
-    model: DemModel
-    graph: nx.DiGraph
-    peak_force: np.ndarray
-    peak_time: np.ndarray
-    probe_beads: np.ndarray
-    probe_t: np.ndarray
-    probe_force: np.ndarray
-    energy_t: np.ndarray
-    energy: np.ndarray
-    final_pos: np.ndarray
-    final_vel: np.ndarray
-    dt: float
-    t_end: float
-    steps: int
-    wall_time_s: float
-    integrator: str
-    settings: dict = field(default_factory=dict)
-
-    @property
-    def bead_steps_per_s(self) -> float:
-        return self.model.n_beads * self.steps / self.wall_time_s if self.wall_time_s > 0 else math.inf
-
-    @property
-    def max_relative_energy_drift(self) -> float:
-        """max |E(t) - E(0)| / E(0) over the recorded energies."""
-        e0 = self.energy[0]
-        return float(np.max(np.abs(self.energy - e0)) / e0)
-
-    def node_peak(self, node) -> tuple[float, float]:
-        """(peak force N, time s) of the leading pulse at a junction bead."""
-        i = self.model.node_bead[node]
-        return float(self.peak_force[i]), float(self.peak_time[i])
-
-    def chain_peaks(self, u, v) -> tuple[np.ndarray, np.ndarray]:
-        """Peak forces and times of the leading pulse along chain ``u -> v``'s beads."""
-        idx = self.model.chain_beads[u, v]
-        return self.peak_force[idx], self.peak_time[idx]
-
-    def exits_table(self) -> list[dict]:
-        """Per exit: node, pos, r, the seed's amplitude over its exit segment (N) and the
-        peak time at the exit bead (s, DEM clock)."""
-        from .analysis import exit_amplitude
-
-        rows = []
-        for n, data in self.graph.nodes(data=True):
-            if data["kind"] == "exit":
-                rows.append({"node": str(n), "pos": [float(c) for c in data["pos"]], "r": data.get("r"),
-                             "amplitude": _finite(exit_amplitude(self, n)),
-                             "time": _finite(self.node_peak(n)[1])})
-        return rows
-
-    def chains_table(self) -> list[dict]:
-        """Per chain: the seed's amplitude and the leading pulse's peak times at its first
-        and last bead (junction beads for a chain of no beads)."""
-        from .analysis import chain_amplitude
-
-        rows = []
-        for (u, v), idx in self.model.chain_beads.items():
-            if len(idx):
-                first, last = self.peak_time[idx[0]], self.peak_time[idx[-1]]
-            else:
-                first, last = self.node_peak(u)[1], self.node_peak(v)[1]
-            rows.append({"u": str(u), "v": str(v), "amplitude": _finite(chain_amplitude(self, u, v)),
-                         "t_first": _finite(first), "t_last": _finite(last)})
-        return rows
-
-    def to_dict(self) -> dict:
-        """The JSON document of ``granular-graph dem --json``."""
-        return {
-            "exits": self.exits_table(),
-            "chains": self.chains_table(),
-            "energy": {"initial": float(self.energy[0]), "max_relative_drift": self.max_relative_energy_drift},
-            "steps": self.steps,
-            "dt": self.dt,
-            "beads": self.model.n_beads,
-            "wall_time_s": self.wall_time_s,
-            "bead_steps_per_s": self.bead_steps_per_s,
-            "mode": self.model.mode,
-            "integrator": self.integrator,
-            "t_end": self.t_end,
-        }
-
-    def write(self, path) -> None:
-        """Write the result to a netCDF (classic) file: per-bead peaks and labels, probe
-        histories, energy, and the run's figures as global attributes."""
-        from .io import write_netcdf
-
-        write_netcdf(self, path)
-
-    def source_time(self) -> float:
-        """Peak time of the leading pulse at the (earliest) source bead: the analytic t = 0."""
-        return float(min(self.peak_time[self.model.node_bead[s]] for s, k in self.graph.nodes(data="kind")
-                         if k == "source"))
-
-
-def _widen(a):
-    """(n, 2) arrays of a 2d run back to (n, 3), z = 0."""
-    return a.copy() if a.shape[1] == 3 else np.column_stack([a, np.zeros(len(a))])
-
-
-def _finite(x):
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-@functools.lru_cache(maxsize=16)
-def discrete_wave_profile(bead: Bead, half_width: int = 8):
-    """The exact discrete solitary wave of ``bead``, for injecting it.
-
-    A 60-bead 1D chain (no walls) is struck and integrated with the kernels
-    (velocity Verlet, 2000 steps per contact); when the wave's peak sits on bead
-    35 its beads ``35 + half_width`` (front) to ``35 - half_width`` are read.
-
-    Returns
-    -------
-    overlaps : ndarray, shape (2 half_width,)
-        Overlap of each consecutive pair, front first (m).
-    velocities : ndarray, shape (2 half_width + 1,)
-        Bead velocities along the chain, front first (m/s).
-    amplitude : float
-        Particle force (N) of that wave.
-    """
-    n, peak_bead, v0 = 60, 35, 0.44
-    m, r = bead.mass, bead.radius
-    from ..materials import bead_bead_stiffness
-
-    k = bead_bead_stiffness(bead, bead)
-    ci = np.arange(n - 1, dtype=np.int64)
-    contacts = (ci, ci + 1, np.full(n - 1, k), np.full(n - 1, 2 * r),
-                np.column_stack([np.full(n - 1, 2 * r), np.zeros(n - 1)]), np.zeros(n - 1))
-    walls = (np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((n, 2)), np.zeros(n))
-    dt = float(contact_time(0.5 * m, k, v0)) / 2000.0
-
-    def integrate(steps):
-        x = np.zeros((n, 2))
-        v = np.zeros((n, 2))
-        v[0, 0] = v0
-        st = _State(n, np.full(n, 1e-30), 2)
-        kernels.forces(x, *contacts, *walls, st.force, st.absf)
-        _run_chunk(kernels.VERLET, steps, dt, 0.0, x, v, np.full(n, 1 / m), np.full(n, m), contacts,
-                   walls, st, np.zeros(0, np.int64), 0, None, 0, None, 0)
-        return x, v, st
-
-    speed = wave_speed(bead, 40.0)
-    _, _, st = integrate(int(1.3 * peak_bead * bead.diameter / speed / dt))
-    steps = int(round(st.tpeak[peak_bead] / dt))
-    x, v, st2 = integrate(steps)
-    idx = np.arange(peak_bead + half_width, peak_bead - half_width - 1, -1)
-    overlaps = x[idx[1:], 0] - x[idx[:-1], 0]  # displacements: the bead behind has moved further
-    overlaps = np.maximum(overlaps, 0.0)
-    return overlaps, v[idx, 0].copy(), float(math.sqrt(st.peak2[peak_bead]))
-
-
-class _State:
-    """Work arrays of one run."""
-
-    def __init__(self, n, thr2, dim=3):
-        self.force = np.zeros((n, dim))
-        self.absf = np.zeros((n, dim))
-        self.f2 = np.zeros(n)
-        self.thr2 = thr2
-        self.state = np.zeros(n, dtype=np.int8)
-        self.peak2 = np.zeros(n)
-        self.tpeak = np.full(n, np.nan)
-        self.left2 = np.zeros(n)
-        self.right2 = np.full(n, -1.0)
-        self.prev2 = np.zeros(n)
-        self.awake = None
-
-    def wake(self, pos, vel, contacts, walls):
-        """On first use, wake every bead that moves, is displaced or feels a force at the start."""
-        if self.awake is None:
-            moving = np.any(vel != 0.0, axis=1) | np.any(self.force != 0.0, axis=1) | np.any(pos != 0.0, axis=1)
-            self.awake = moving.astype(np.uint8)
-
-
-def _run_chunk(method, steps, dt, t0, pos, vel, inv_mass, mass, contacts, walls, st, probes, probe_stride,
-               probe_out, energy_stride, energy_out, step0, counters=None):
-    if probe_out is None:
-        probe_out = np.zeros((0, max(1, len(probes))))
-    if energy_out is None:
-        energy_out = np.zeros(0)
-    if counters is None:
-        counters = (np.zeros(1, np.int64), np.zeros(1, np.int64))
-    st.wake(pos, vel, contacts, walls)
-    return kernels.run(method, steps, dt, t0, pos, vel, inv_mass, mass, *contacts, *walls,
-                       st.force, st.absf, st.f2, st.thr2, st.state, st.peak2, st.tpeak, st.left2, st.right2,
-                       st.prev2, probes, probe_stride, probe_out, counters[0], energy_stride, energy_out,
-                       counters[1], step0, st.awake)
-
-
-def _refined_peaks(st: _State, dt: float):
-    """Peak values and times refined by a parabola through the samples around each peak."""
-    p = np.sqrt(st.peak2)
-    l = np.sqrt(np.maximum(st.left2, 0.0))
-    r = np.sqrt(np.maximum(st.right2, 0.0))
-    ok = (st.state > 0) & (st.right2 >= 0.0)
-    curv = l - 2 * p + r
-    with np.errstate(divide="ignore", invalid="ignore"):
-        off = np.where(ok & (curv < 0), 0.5 * (l - r) / curv, 0.0)
-    off = np.clip(off, -0.5, 0.5)
-    peak = np.where(st.state > 0, p - 0.25 * (l - r) * off, np.nan)
-    t = np.where(st.state > 0, st.tpeak + off * dt, np.nan)
-    return peak, t
+JUNCTION_LOSS = 0.8
+"""Allowance per junction passed for the amplitude a junction loses beyond an equal energy split (end time)."""
+DETECTION_LOSS = 0.5
+"""The same allowance for the detection thresholds: lower, since a threshold must not exceed a weak pulse."""
 
 
 def simulate(
@@ -312,6 +103,7 @@ def simulate(
     safety: float = DEFAULT_SAFETY,
     threshold: float = 0.2,
     progress: bool | None = None,
+    expected=None,
 ) -> DemResult:
     """Simulate the scene ``G`` with the DEM.
 
@@ -326,7 +118,7 @@ def simulate(
     dt : float, optional
         Time step (s); default ``t_c / safety`` (module docstring).
     t_end : float, optional
-        End time (s); default from the analytic arrival at the slowest exit.
+        End time (s); default from the estimated arrival at the slowest exit (module docstring).
     probes : "exits", "all", or a list of node ids
         Beads whose particle force is recorded at every ``probe_stride`` steps
         (default: about 20 samples per pulse duration).
@@ -334,9 +126,15 @@ def simulate(
         How many times the total energy is recorded over the run.
     threshold : float
         A bead's leading pulse is its first peak above this fraction of the
-        analytic leading amplitude on its chain.
+        leading amplitude expected on its chain (the DEM's conservative estimate,
+        or the analytic one with ``expected=``).
     progress : bool, optional
         Show a progress bar (default: on a terminal, for runs longer than ~3 s).
+    expected : Propagation, optional
+        The analytic result of this scene with the same excitation
+        (:func:`~granular_graph.propagation.propagate`), when the caller has one:
+        the thresholds, time step and end time then follow its leading pulses
+        instead of the DEM's own estimate.
 
     Examples
     --------
@@ -352,23 +150,14 @@ def simulate(
                         amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads,
                         corner_backing=corner_backing)
     excitation = _excitation(amplitude, striker_velocity)
-    analytic = propagate(G, **excitation)
+    if expected is None:
+        est = _estimate(G, model, resolve_excitation(G, **excitation))
+    else:
+        est = _from_analytic(G, model, expected)
     n = model.n_beads
-    # Expected leading amplitude of every bead, for the detection thresholds and the time step.
-    expected = np.full(n, np.nan)
-    for e, idx in model.chain_beads.items():
-        expected[idx] = analytic.chains[e][0].amplitude
-    for node, i in model.node_bead.items():
-        arriving = [analytic.chains[p, node][0].amplitude for p in G.predecessors(node)]
-        expected[i] = min(arriving) if arriving else analytic.incident[node][0]
-    for i, lab in enumerate(model.labels):
-        if lab[0] in ("striker", "ghost"):
-            expected[i] = analytic.incident[lab[1]][0]
-        elif lab[0] == "extension":
-            expected[i] = analytic.exit(lab[1]).amplitude
     bead_of = model.beads
     v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
-                 max(peak_particle_velocity(bead_of[i], expected[i]) for i in range(n)))
+                 max(peak_particle_velocity(bead_of[i], est["ceiling"][i]) for i in range(n)))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
     if dt is None:
         dt = tc / safety
@@ -380,38 +169,28 @@ def simulate(
             f"use dt <= {tc / MIN_STEPS_PER_CONTACT:.3g} s ({MIN_STEPS_PER_CONTACT} steps per contact)"
         )
     if t_end is None:
-        t_end = _end_time(G, model, analytic, bead_of)
+        t_end = est["t_end"]
     elif not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise GranularGraphError(f"t_end must be a finite number > 0 (s), got {t_end!r}")
     steps = max(1, int(math.ceil(t_end / dt * (1.0 - 1e-12))))  # t_end = k dt gives k steps, not k + 1
     probe_idx = _probe_beads(G, model, probes)
     if probe_stride is None:
-        tau = min(pulse_duration(bead_of[i], expected[i]) for i in probe_idx) if len(probe_idx) else t_end
+        typical = est["typical"]
+        tau = min(pulse_duration(bead_of[i], typical[i]) for i in probe_idx) if len(probe_idx) else t_end
         probe_stride = max(1, int(tau / dt / 20))
-    n_probe = steps // probe_stride if len(probe_idx) else 0
     energy_stride = max(1, steps // max(1, energy_samples))
-    pos, vel, contacts, walls = model.kernel_arrays()  # pos: displacements from model.pos
-    st = _State(n, (threshold * expected) ** 2, pos.shape[1])
-    inv_mass = 1.0 / model.mass
-    probe_out = np.zeros((n_probe, max(1, len(probe_idx))))
-    energy_out = np.zeros(steps // energy_stride + 1)
-    counters = (np.zeros(1, np.int64), np.zeros(1, np.int64))
-    kernels.forces(pos, *contacts, *walls, st.force, st.absf)
-    e0 = kernels.energy(pos, vel, model.mass, *contacts, *walls)
-    method = INTEGRATORS[integrator]
+    stepper = Stepper(model, dt, integrator=integrator, thresholds=threshold * est["detect"], probes=probe_idx,
+                      probe_stride=probe_stride, probe_capacity=steps // probe_stride if len(probe_idx) else 0,
+                      energy_stride=energy_stride, energy_capacity=steps // energy_stride + 1)
     # A zero-step call compiles (or loads from the cache) the kernel, so the timing below is the run's.
-    _run_chunk(method, 0, dt, 0.0, pos, vel, inv_mass, model.mass, contacts, walls, st, probe_idx,
-               probe_stride if len(probe_idx) else 0, probe_out, energy_stride, energy_out, 0, counters)
+    stepper.step(0)
     start = time.perf_counter()
     chunk = max(1, min(steps, 2000))
     bar = None
-    done, t = 0, 0.0
-    while done < steps:
-        k = min(chunk, steps - done)
-        t = _run_chunk(method, k, dt, t, pos, vel, inv_mass, model.mass, contacts, walls, st, probe_idx,
-                       probe_stride if len(probe_idx) else 0, probe_out, energy_stride, energy_out, done,
-                       counters)
-        done += k
+    while stepper.steps < steps:
+        k = min(chunk, steps - stepper.steps)
+        stepper.step(k)
+        done = stepper.steps
         elapsed = time.perf_counter() - start
         if bar is None and done < steps and _want_progress(progress, elapsed * steps / done):
             bar = _progress_bar(steps)
@@ -421,37 +200,126 @@ def simulate(
     if bar is not None:
         bar.close()
     wall_time = time.perf_counter() - start
-    peak, tpeak = _refined_peaks(st, dt)
-    n_e = int(counters[1][0])
+    peak, tpeak = stepper.leading_peaks()
+    probe_t, probe_force = stepper.probe_history()
+    energy_t, energy_ = stepper.energy_history()
     return DemResult(
         model=model,
         graph=G,
         peak_force=peak,
         peak_time=tpeak,
         probe_beads=probe_idx,
-        probe_t=np.arange(1, int(counters[0][0]) + 1) * probe_stride * dt,
-        probe_force=probe_out[: int(counters[0][0]), : len(probe_idx)],
-        energy_t=np.concatenate([[0.0], np.arange(1, n_e + 1) * energy_stride * dt]),
-        energy=np.concatenate([[e0], energy_out[:n_e]]),
-        final_pos=model.pos + _widen(pos),
-        final_vel=_widen(vel),
+        probe_t=probe_t,
+        probe_force=probe_force,
+        energy_t=energy_t,
+        energy=energy_,
+        final_pos=stepper.pos,
+        final_vel=_widen(stepper.vel),
         dt=float(dt),
         t_end=float(steps * dt),
         steps=steps,
         wall_time_s=wall_time,
         integrator=integrator,
-        settings={**model.settings, "excitation": excitation, "safety": safety, "threshold": threshold, "contact_time": tc,
-                  "probe_stride": probe_stride, "energy_stride": energy_stride},
+        settings={**model.settings, "excitation": excitation, "safety": safety, "threshold": threshold,
+                  "contact_time": tc, "probe_stride": probe_stride, "energy_stride": energy_stride,
+                  "estimate": "own" if expected is None else "expected"},
     )
 
 
 def _excitation(amplitude, striker_velocity) -> dict:
-    """The analytic pass's excitation for this run ({}: each source's own)."""
+    """The call's excitation overrides ({}: each source's own), for resolve_excitation and for
+    an analytic pass to compare with (compare.cross_validate)."""
     if amplitude is not None:
         return {"amplitude": amplitude}
     if striker_velocity is not None:
         return {"striker_velocity": striker_velocity}
     return {}
+
+
+def _bead_values(G, model: DemModel, on_chain, on_node, on_source, on_exit) -> np.ndarray:
+    """One number per bead of ``model``: its chain's, its junction's, its source's (striker and
+    ghosts) or its exit's (extension beads)."""
+    out = np.full(model.n_beads, np.nan)
+    for e, idx in model.chain_beads.items():
+        out[idx] = on_chain(e)
+    for node, i in model.node_bead.items():
+        out[i] = on_node(node)
+    for i, lab in enumerate(model.labels):
+        if lab[0] in ("striker", "ghost"):
+            out[i] = on_source(lab[1])
+        elif lab[0] == "extension":
+            out[i] = on_exit(lab[1])
+    return out
+
+
+def _estimate(G, model: DemModel, excitation: dict) -> dict:
+    """The DEM's own settings (module docstring): per-bead amplitudes and the end time."""
+    default = G.graph.get("bead", DEFAULT_BEAD)
+    bead_e = {(u, v): d.get("bead", default) for u, v, d in G.edges(data=True)}
+    share = -1.0 / HERTZ.energy_exponent  # equal energy split: F_branch = F k^share
+    typ, low, t_at, up = {}, {}, {}, {}  # per node: amplitude, detection floor, latest arrival, sources
+    typ_e, low_e = {}, {}
+    for n in nx.topological_sort(G):
+        preds = list(G.predecessors(n))
+        if n in excitation:
+            typ[n] = low[n] = excitation[n].amplitude
+            t_at[n], up[n] = excitation[n].time, frozenset([n])
+        else:
+            typ[n] = min(typ_e[p, n] for p in preds)
+            low[n] = min(low_e[p, n] for p in preds)
+            t_at[n] = max(t_at[p] + _length(G, p, n) / wave_speed(bead_e[p, n], typ_e[p, n]) for p in preds)
+            up[n] = frozenset().union(*(up[p] for p in preds))
+        succ = list(G.successors(n))
+        fan = len(succ) ** share if succ else 1.0
+        loss, floor = (1.0, 1.0) if n in excitation else (JUNCTION_LOSS, DETECTION_LOSS)
+        for v in succ:
+            typ_e[n, v] = typ[n] * fan * loss
+            low_e[n, v] = low[n] * fan * floor
+    source_bead = {s: bead_e[s, next(iter(G.successors(s)))] for s in excitation}
+
+    def ceiling(bead, sources):
+        # the strongest pulse a bead can carry: all the energy of the sources upstream of it
+        if len(sources) == 1 and source_bead[next(iter(sources))] == bead:
+            return excitation[next(iter(sources))].amplitude
+        return amplitude_from_energy(bead, sum(energy(source_bead[s], excitation[s].amplitude) for s in sources))
+
+    bead_of = model.beads
+    out = {
+        "typical": _bead_values(G, model, typ_e.get, typ.get, typ.get, typ.get),
+        "detect": _bead_values(G, model, low_e.get, low.get, low.get, low.get),
+        "ceiling": np.array([ceiling(bead_of[i], up[_upstream_node(lab)]) for i, lab in enumerate(model.labels)]),
+    }
+    exits = [(x, t_at[x], typ[x]) for x, k in G.nodes(data="kind") if k == "exit"]
+    out["t_end"] = _end_time(model, exits, {s: e.amplitude for s, e in excitation.items()})
+    return out
+
+
+def _upstream_node(lab):
+    """The node whose upstream sources reach a bead of label ``lab`` (a chain's start node)."""
+    return lab[1][0] if lab[0] == "chain" else lab[1]
+
+
+def _from_analytic(G, model: DemModel, analytic) -> dict:
+    """Settings from an analytic result (``expected=``): its leading amplitude on every chain."""
+    try:
+        chain = lambda e: analytic.chains[e][0].amplitude  # noqa: E731
+        node = lambda n: (min(chain((p, n)) for p in G.predecessors(n)) if G.in_degree(n)  # noqa: E731
+                          else analytic.incident[n][0])
+        amp = _bead_values(G, model, chain, node, lambda s: analytic.incident[s][0],
+                           lambda x: analytic.exit(x).amplitude)
+        exits = [(row.node, row.time, row.amplitude) for row in analytic.exits]
+        incident = {s: a for s, (a, _) in analytic.incident.items()}
+    except (KeyError, AttributeError, TypeError) as exc:
+        raise GranularGraphError(
+            f"expected= must be the analytic result of this scene (propagate(G) with the same excitation); "
+            f"it has no entry {exc}"
+        ) from None
+    return {"typical": amp, "detect": amp, "ceiling": amp, "t_end": _end_time(model, exits, incident)}
+
+
+def _length(G, u, v) -> float:
+    (xu, yu), (xv, yv) = G.nodes[u]["pos"], G.nodes[v]["pos"]
+    return math.hypot(xv - xu, yv - yu)
 
 
 def _shortest_contact_time(model: DemModel, v: float) -> float:
@@ -463,21 +331,23 @@ def _shortest_contact_time(model: DemModel, v: float) -> float:
     return float(min(tc))
 
 
-def _end_time(G, model, analytic, bead_of) -> float:
+def _end_time(model: DemModel, exits, incident) -> float:
+    """1.1 times the slowest exit's arrival (and its extension beads) plus three pulse durations,
+    plus the injection offset; ``exits``: (node, arrival time, amplitude), ``incident``: per source."""
+    bead_of = model.beads
     worst = 0.0
-    for row in analytic.exits:
-        i = model.node_bead[row.node]
-        t = row.time
+    for node, t, amp in exits:
+        i = model.node_bead[node]
         if model.settings["exit"] == "extend":
-            t += model.settings["extension_beads"] * bead_of[i].diameter / wave_speed(bead_of[i], row.amplitude)
-        worst = max(worst, 1.1 * t + 3 * pulse_duration(bead_of[i], row.amplitude))
+            t += model.settings["extension_beads"] * bead_of[i].diameter / wave_speed(bead_of[i], amp)
+        worst = max(worst, 1.1 * t + 3 * pulse_duration(bead_of[i], amp))
     n_ghost = sum(1 for lab in model.labels if lab[0] == "ghost")
     if n_ghost:
         src = next(lab[1] for lab in model.labels if lab[0] == "ghost")
         i = model.node_bead[src]
         # an injected wave starts on ghost beads upstream of its source
-        speed = wave_speed(bead_of[i], analytic.incident[src][0])
-        worst += (n_ghost // len(analytic.incident)) * bead_of[i].diameter / speed
+        speed = wave_speed(bead_of[i], incident[src])
+        worst += (n_ghost // len(incident)) * bead_of[i].diameter / speed
     return worst
 
 

@@ -23,8 +23,6 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 REFERENCE_F = 49.372894  # N: validation/solitary_wave/measure.py (scipy DOP853, rtol 1e-12)
 
 
@@ -62,21 +60,15 @@ def main() -> None:
             print(f"{n:>6} {mode:>4} {r.steps:>8} {r.wall_time_s:>8.2f} {1e9 / r.bead_steps_per_s:>13.2f} "
                   f"{amp:>12.6f} {amp / REFERENCE_F - 1:>9.1e}")
     print("\n10,000-bead chain, every bead awake, 20,000 steps")
-    from granular_graph.dem import kernels
-    from granular_graph.dem.geometry import build_model
-    from granular_graph.dem.simulate import _run_chunk, _State
+    from granular_graph.dem import Stepper, build_model
     from granular_graph.topologies import chain
 
     for mode in ("2d", "3d"):
         m = build_model(chain(10_000), mode=mode)
-        pos, vel, contacts, walls = m.kernel_arrays()
-        vel[:, 0] = 1e-12  # wakes every bead; physically nothing
-        st = _State(m.n_beads, np.full(m.n_beads, 1.0), pos.shape[1])
-        kernels.forces(pos, *contacts, *walls, st.force, st.absf)
-        args_ = (pos, vel, 1 / m.mass, m.mass, contacts, walls, st, np.zeros(0, np.int64), 0, None, 0, None, 0)
-        _run_chunk(0, 10, 2e-7, 0.0, *args_)
+        m.vel[:, 0] = 1e-12  # wakes every bead; physically nothing (the stepper copies it)
+        st = Stepper(m, 2e-7, thresholds=1.0).step(10)
         t = time.perf_counter()
-        _run_chunk(0, 20_000, 2e-7, 0.0, *args_)
+        st.step(20_000)
         wall = time.perf_counter() - t
         print(f"  {mode}: {1e9 * wall / (20_000 * m.n_beads):.2f} ns per bead-step")
     print("\nlong-branch paper network N = 6 (16 beads per chain), 3d, default dt")

@@ -1,0 +1,146 @@
+r"""The result of a DEM run: per-bead leading pulses, probe histories, energy, run figures.
+
+Contract
+--------
+:class:`DemResult` is frozen and holds numbers only (plus the model and graph it
+came from); its tables (:meth:`DemResult.exits_table`, :meth:`DemResult.chains_table`,
+:meth:`DemResult.to_dict`) are the JSON document of ``granular-graph dem --json``.
+Amplitudes follow the seed's segment measure (:mod:`granular_graph.dem.analysis`);
+times are on the DEM's clock (t = 0 when the run starts).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from .geometry import DemModel
+
+__all__ = ["DemResult"]
+
+
+@dataclass(frozen=True)
+class DemResult:
+    """Result of :func:`simulate`.
+
+    Attributes
+    ----------
+    model : DemModel
+        The arrays that were integrated (initial state).
+    peak_force, peak_time : ndarray, shape (n,)
+        Per bead, the peak particle force (N) of its leading pulse and when (s);
+        NaN where no pulse crossed the detection threshold.
+    probe_beads : ndarray of int
+        Beads whose particle force was recorded; ``probe_t`` (s) and
+        ``probe_force`` (N, shape (len(probe_t), len(probe_beads))) hold it.
+    energy_t, energy : ndarray
+        Total energy (kinetic + contact potentials, J) over time.
+    final_pos, final_vel : ndarray, shape (n, 3)
+        Bead centres and velocities at ``t_end``.
+    dt, t_end : float
+    steps : int
+    wall_time_s : float
+    integrator : str
+    """
+
+    model: DemModel
+    graph: nx.DiGraph
+    peak_force: np.ndarray
+    peak_time: np.ndarray
+    probe_beads: np.ndarray
+    probe_t: np.ndarray
+    probe_force: np.ndarray
+    energy_t: np.ndarray
+    energy: np.ndarray
+    final_pos: np.ndarray
+    final_vel: np.ndarray
+    dt: float
+    t_end: float
+    steps: int
+    wall_time_s: float
+    integrator: str
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def bead_steps_per_s(self) -> float:
+        return self.model.n_beads * self.steps / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    @property
+    def max_relative_energy_drift(self) -> float:
+        """max |E(t) - E(0)| / E(0) over the recorded energies."""
+        e0 = self.energy[0]
+        return float(np.max(np.abs(self.energy - e0)) / e0)
+
+    def node_peak(self, node) -> tuple[float, float]:
+        """(peak force N, time s) of the leading pulse at a junction bead."""
+        i = self.model.node_bead[node]
+        return float(self.peak_force[i]), float(self.peak_time[i])
+
+    def chain_peaks(self, u, v) -> tuple[np.ndarray, np.ndarray]:
+        """Peak forces and times of the leading pulse along chain ``u -> v``'s beads."""
+        idx = self.model.chain_beads[u, v]
+        return self.peak_force[idx], self.peak_time[idx]
+
+    def exits_table(self) -> list[dict]:
+        """Per exit: node, pos, r, the seed's amplitude over its exit segment (N) and the
+        peak time at the exit bead (s, DEM clock)."""
+        from .analysis import exit_amplitude
+
+        rows = []
+        for n, data in self.graph.nodes(data=True):
+            if data["kind"] == "exit":
+                rows.append({"node": str(n), "pos": [float(c) for c in data["pos"]], "r": data.get("r"),
+                             "amplitude": _finite(exit_amplitude(self, n)),
+                             "time": _finite(self.node_peak(n)[1])})
+        return rows
+
+    def chains_table(self) -> list[dict]:
+        """Per chain: the seed's amplitude and the leading pulse's peak times at its first
+        and last bead (junction beads for a chain of no beads)."""
+        from .analysis import chain_amplitude
+
+        rows = []
+        for (u, v), idx in self.model.chain_beads.items():
+            if len(idx):
+                first, last = self.peak_time[idx[0]], self.peak_time[idx[-1]]
+            else:
+                first, last = self.node_peak(u)[1], self.node_peak(v)[1]
+            rows.append({"u": str(u), "v": str(v), "amplitude": _finite(chain_amplitude(self, u, v)),
+                         "t_first": _finite(first), "t_last": _finite(last)})
+        return rows
+
+    def to_dict(self) -> dict:
+        """The JSON document of ``granular-graph dem --json``."""
+        return {
+            "exits": self.exits_table(),
+            "chains": self.chains_table(),
+            "energy": {"initial": float(self.energy[0]), "max_relative_drift": self.max_relative_energy_drift},
+            "steps": self.steps,
+            "dt": self.dt,
+            "beads": self.model.n_beads,
+            "wall_time_s": self.wall_time_s,
+            "bead_steps_per_s": self.bead_steps_per_s,
+            "mode": self.model.mode,
+            "integrator": self.integrator,
+            "t_end": self.t_end,
+        }
+
+    def write(self, path) -> None:
+        """Write the result to a netCDF (classic) file: per-bead peaks and labels, probe
+        histories, energy, and the run's figures as global attributes."""
+        from .io import write_netcdf
+
+        write_netcdf(self, path)
+
+    def source_time(self) -> float:
+        """Peak time of the leading pulse at the (earliest) source bead: the analytic t = 0."""
+        return float(min(self.peak_time[self.model.node_bead[s]] for s, k in self.graph.nodes(data="kind")
+                         if k == "source"))
+
+
+def _finite(x):
+    x = float(x)
+    return x if math.isfinite(x) else None

@@ -1,0 +1,185 @@
+r"""The public driver of the numba kernels: a :class:`Stepper` advances one model step by step.
+
+Contract
+--------
+A :class:`Stepper` owns a copy of a :class:`~granular_graph.dem.geometry.DemModel`'s
+state and the kernel bundles (:mod:`granular_graph.dem.kernels`), and advances them
+with :meth:`Stepper.step`; it never changes the model.  :func:`~granular_graph.dem.simulate`
+runs a scene through one, and so do the discrete solitary wave
+(:mod:`granular_graph.dem.wave`), the tests and the benchmarks: nothing outside
+``dem/`` touches the kernels' argument bundles.
+
+What a stepper records, besides the state:
+
+* per bead, the peak particle force of its **leading pulse** (the first peak
+  above the bead's threshold, :meth:`Stepper.leading_peaks`);
+* optionally the particle force of ``probes`` every ``probe_stride`` steps, and
+  the total energy every ``energy_stride`` steps, up to the capacities given.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import kernels
+
+__all__ = ["Stepper", "INTEGRATORS"]
+
+INTEGRATORS = {"verlet": kernels.VERLET, "rk4": kernels.RK4}
+
+
+class Stepper:
+    """Integrate a DEM model with a fixed time step.
+
+    Parameters
+    ----------
+    model : DemModel
+        The compiled scene (its initial displacements and velocities are copied).
+    dt : float
+        Time step (s).
+    integrator : {"verlet", "rk4"}
+        Velocity Verlet (one force evaluation a step) or classical RK4 (four).
+    thresholds : float or ndarray, shape (n,)
+        Per bead, the particle force (N) above which its leading pulse starts
+        (default 0: the first force it feels).
+    probes : sequence of int, optional
+        Beads whose particle force is recorded every ``probe_stride`` steps, for at
+        most ``probe_capacity`` samples.
+    energy_stride, energy_capacity : int
+        Record the total energy every ``energy_stride`` steps (0: never), at most
+        ``energy_capacity`` times.
+
+    Attributes
+    ----------
+    time : float
+        Time reached (s).
+    steps : int
+        Steps taken.
+
+    Examples
+    --------
+    >>> from granular_graph.topologies import chain
+    >>> from granular_graph.dem import build_model
+    >>> st = Stepper(build_model(chain(20), mode="2d"), 2e-8)
+    >>> e0 = st.energy()
+    >>> st.step(5000).steps, round(st.time * 1e6, 3)       # 100 us
+    (5000, 100.0)
+    >>> bool(abs(st.energy() / e0 - 1) < 1e-6)              # velocity Verlet conserves it
+    True
+    >>> float(st.particle_force().max()) > 10.0              # N: the pulse is under way
+    True
+    """
+
+    def __init__(self, model, dt: float, *, integrator: str = "verlet", thresholds=0.0, probes=(),
+                 probe_stride: int = 0, probe_capacity: int = 0, energy_stride: int = 0,
+                 energy_capacity: int = 0):
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
+        self.model = model
+        self.dt = float(dt)
+        self.integrator = integrator
+        self._method = INTEGRATORS[integrator]
+        disp, vel, self.contacts, self.walls, self.channels = model.kernel_arrays()
+        n, dim = disp.shape
+        disp, vel = disp.copy(), vel.copy()  # the model keeps its initial state
+        force, absf = np.zeros((n, dim)), np.zeros((n, dim))
+        kernels.forces(disp, vel, self.contacts, self.walls, self.channels, force, absf)
+        # Awake: every bead that moves, is displaced or feels a force at the start; the
+        # kernels wake the others as contacts close.
+        awake = (np.any(vel != 0.0, axis=1) | np.any(force != 0.0, axis=1)
+                 | np.any(disp != 0.0, axis=1)).astype(np.uint8)
+        self.beads = kernels.Beads(disp, vel, 1.0 / model.mass, np.ascontiguousarray(model.mass, dtype=float),
+                                   force, absf, awake)
+        thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (n,))
+        self.trackers = kernels.Trackers(np.ascontiguousarray(thr**2), np.zeros(n, np.int8), np.zeros(n),
+                                         np.full(n, np.nan), np.zeros(n), np.full(n, -1.0), np.zeros(n),
+                                         np.zeros(n))
+        probes = np.asarray(probes, dtype=np.int64).reshape(-1)
+        self.records = kernels.Records(probes, int(probe_stride) if len(probes) else 0,
+                                       np.zeros((int(probe_capacity), max(1, len(probes)))), np.zeros(1, np.int64),
+                                       int(energy_stride), np.zeros(int(energy_capacity)), np.zeros(1, np.int64),
+                                       np.zeros(1))
+        self.time = 0.0
+        self.steps = 0
+        self._e0 = self.energy()
+
+    def step(self, n: int = 1) -> "Stepper":
+        """Advance ``n`` steps (0 compiles or loads the kernel and does nothing); returns the stepper."""
+        self.time = kernels.run(self._method, int(n), self.dt, self.time, self.steps, self.beads, self.contacts,
+                                self.walls, self.channels, self.trackers, self.records)
+        self.steps += int(n)
+        return self
+
+    @property
+    def disp(self) -> np.ndarray:
+        """Displacements from ``model.pos`` (m), shape (n, 3) in 3d mode, (n, 2) in 2d mode (live)."""
+        return self.beads.disp
+
+    @property
+    def vel(self) -> np.ndarray:
+        """Velocities (m/s), shaped like :attr:`disp` (live)."""
+        return self.beads.vel
+
+    @property
+    def pos(self) -> np.ndarray:
+        """Bead centres (m), shape (n, 3) (a copy)."""
+        return self.model.pos + _widen(self.beads.disp)
+
+    @property
+    def force(self) -> np.ndarray:
+        """Net force on every bead (N), shaped like :attr:`disp` (live)."""
+        return self.beads.force
+
+    def energy(self) -> float:
+        """Total energy (J): kinetic + stored contact energies + the work dissipated so far."""
+        b = self.beads
+        return float(kernels.energy(b.disp, b.vel, b.mass, self.contacts, self.walls, self.channels)
+                     + self.records.dissipated[0])
+
+    def particle_force(self) -> np.ndarray:
+        """The seed's particle force F_i of every bead now (N)."""
+        out = np.empty(len(self.beads.mass))
+        kernels.particle_force(self.beads.absf, out)
+        return out
+
+    def overlaps(self) -> np.ndarray:
+        """Overlap of every bead-bead contact now (m; 0 where open), exact to round-off of its own size."""
+        c = self.contacts
+        e = self.beads.disp[c.j] - self.beads.disp[c.i]
+        q = np.einsum("ij,ij->i", e, 2.0 * c.sep + e)
+        d = np.sqrt(c.r * c.r - c.c0 + q)
+        return np.where(q < c.c0, (c.c0 - q) / (c.r + d), 0.0)
+
+    def leading_peaks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per bead, the leading pulse's peak particle force (N) and time (s), refined by a parabola
+        through the samples around the peak; NaN where no pulse crossed the threshold."""
+        tr = self.trackers
+        p = np.sqrt(tr.peak2)
+        left = np.sqrt(np.maximum(tr.left2, 0.0))
+        right = np.sqrt(np.maximum(tr.right2, 0.0))
+        ok = (tr.state > 0) & (tr.right2 >= 0.0)
+        curv = left - 2 * p + right
+        with np.errstate(divide="ignore", invalid="ignore"):
+            off = np.where(ok & (curv < 0), 0.5 * (left - right) / curv, 0.0)
+        off = np.clip(off, -0.5, 0.5)
+        peak = np.where(tr.state > 0, p - 0.25 * (left - right) * off, np.nan)
+        t = np.where(tr.state > 0, tr.tpeak + off * self.dt, np.nan)
+        return peak, t
+
+    def probe_history(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times (s), particle forces (N), shape (samples, probes)) recorded so far."""
+        r = self.records
+        k = int(r.probe_count[0])
+        return np.arange(1, k + 1) * r.probe_stride * self.dt, r.probe_out[:k, : len(r.probes)]
+
+    def energy_history(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times (s), total energies (J)) recorded so far, the initial energy first."""
+        r = self.records
+        k = int(r.energy_count[0])
+        return (np.concatenate([[0.0], np.arange(1, k + 1) * r.energy_stride * self.dt]),
+                np.concatenate([[self._e0], r.energy_out[:k]]))
+
+
+def _widen(a):
+    """(n, 2) arrays of a 2d run back to (n, 3), z = 0."""
+    return a.copy() if a.shape[1] == 3 else np.column_stack([a, np.zeros(len(a))])
