@@ -264,3 +264,37 @@ def test_corner_without_backing_wall_loses_more_than_with_it():
     bare = simulate(G, source="inject", amplitude=40.0, safety=300, corner_backing=False)
     assert len(bare.model.wall_bead) == len(backed.model.wall_bead) - 1
     assert chain_amplitude(bare, "corner", "exit") < chain_amplitude(backed, "corner", "exit")
+
+
+@pytest.mark.parametrize("G, options", [
+    (paper_network(3, branch_beads=8), {"mode": "2d"}),
+    (y_merge(35.0, 12, 10), {"source": "inject", "amplitude": 40.0}),
+])
+def test_the_dems_own_estimate_records_the_same_leading_pulses_as_the_analytic_one(G, options):
+    """Thresholds from the DEM's own estimate err low, the analytic ones sit at 0.2 of the pulse:
+    every junction and chain bead records the same leading pulse either way."""
+    own = simulate(G, safety=300, probes=None, **options)
+    analytic = propagate(G, **{k: v for k, v in options.items() if k == "amplitude"})
+    ref = simulate(G, safety=300, probes=None, expected=analytic, **options)
+    graph_beads = [i for i, lab in enumerate(own.model.labels) if lab[0] in ("node", "chain")]
+    np.testing.assert_allclose(own.peak_force[graph_beads], ref.peak_force[graph_beads], rtol=1e-4)
+    assert own.t_end > max(t for _, t in map(own.node_peak, G)) and own.settings["estimate"] == "own"
+    assert ref.settings["estimate"] == "expected"
+
+
+def test_the_dem_does_not_import_the_analytic_pass():
+    import ast
+    from pathlib import Path
+
+    import granular_graph.dem as dem
+
+    for path in Path(dem.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [getattr(node, "module", None) or ""] + [a.name for a in node.names]
+                assert not any("propagation" in n for n in names), f"{path.name} imports the analytic pass"
+
+
+def test_expected_must_be_the_scenes_analytic_result():
+    with pytest.raises(GranularGraphError, match="expected= must be the analytic result of this scene"):
+        simulate(chain(5), expected=propagate(y_split(35.0)))

@@ -35,8 +35,9 @@ from .stepper import Stepper
 __all__ = ["contact_time", "discrete_wave_profile", "CONTACT_TIME_FACTOR"]
 
 CONTACT_TIME_FACTOR = 2.9432
-"""t_c v / delta_m of a Hertz collision: 2 int_0^1 (1 - x^(5/2))^(-1/2) dx = 2.94328, to the 5 digits the
-DEM's time step has always used (tests/test_contact.py checks it against the integral)."""
+"""t_c v / delta_m of a Hertz collision: 2 int_0^1 (1 - x^(5/2))^(-1/2) dx = 2.943275, truncated to the
+5 digits the DEM's time step has always used, so its runs keep their step counts (tests/test_contact.py
+checks it against the integral)."""
 
 
 def contact_time(reduced_mass, stiffness, velocity):
