@@ -4,6 +4,7 @@ source checkout it is run in however the package was installed."""
 
 import os
 import shutil
+import site
 import subprocess
 import sys
 import venv
@@ -44,6 +45,26 @@ def clean_env(tmp_path: Path) -> dict:
     return env
 
 
+def see_dependencies(python: Path, farm: Path, env: dict) -> None:
+    """Let the environment of ``python`` import this one's packages except granular_graph.
+
+    Installing the dependencies would take minutes; the system site-packages would bring the
+    granular_graph installed there too (``pip install '.[test]'`` in CI), which, a regular
+    package later on sys.path, would shadow the editable install under test.  So: a directory
+    of links to every entry of this environment's site-packages but granular_graph's, made a
+    site directory of the new environment by a .pth file.
+    """
+    farm.mkdir()
+    dirs = [*site.getsitepackages(), site.getusersitepackages()]
+    for entry in (e for d in dirs if os.path.isdir(d) for e in sorted(Path(d).iterdir())):
+        ours = "granular_graph" in entry.name.lower().replace("-", "_")  # package, dist-info, editable hooks
+        if not ours and not (farm / entry.name).exists():
+            (farm / entry.name).symlink_to(entry, target_is_directory=entry.is_dir())
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                             env=env, capture_output=True, text=True, check=True).stdout.strip()
+    Path(purelib, "zz_dependencies.pth").write_text(f"import site; site.addsitedir({str(farm)!r})\n")
+
+
 def test_validate_finds_the_checkout_from_a_subdirectory_of_it(capsys, monkeypatch):
     monkeypatch.chdir(ROOT / "docs")
     code, _, err = run_cli(capsys, "validate", "--case", "table9")
@@ -82,11 +103,11 @@ def test_plain_then_editable_install_keeps_the_package_importable(tmp_path):
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
     env_dir = tmp_path / "venv"
-    # system site-packages: the dependencies are there already, so pip installs only this package
-    venv.create(env_dir, system_site_packages=True, with_pip=False)
+    venv.create(env_dir, with_pip=False)
     bindir = env_dir / ("Scripts" if sys.platform == "win32" else "bin")
     python = bindir / ("python.exe" if sys.platform == "win32" else "python")
     env = clean_env(tmp_path)
+    see_dependencies(python, tmp_path / "dependencies", env)
     pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps"]
 
     def sh(*cmd, cwd=tmp_path, check=True):
