@@ -44,6 +44,14 @@ class DemResult:
     steps : int
     wall_time_s : float
     integrator : str
+
+    Examples
+    --------
+    >>> from granular_graph.dem import simulate
+    >>> from granular_graph.topologies import chain
+    >>> res = simulate(chain(12), mode="2d", probes=None)
+    >>> [row["node"] for row in res.exits_table()], bool(res.max_relative_energy_drift < 1e-6)
+    (['exit'], True)
     """
 
     model: DemModel

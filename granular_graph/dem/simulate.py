@@ -27,9 +27,13 @@ Estimate (no ``expected=``)
     over its incoming chains (the longest path, so every chain's leading pulse
     is inside the run).  The speed grows only as F^(1/6): a pulse that
     actually arrives four times weaker than estimated is only 1.26 times
-    slower, which the end time's margin covers (measured: on the seed's
-    networks up to N = 6 at 35 and 45 degrees, lenses, honeycombs, corners up to
-    89 degrees, the last exit's peak comes before 0.9 t_end).  The
+    slower, which the end time's margin covers.  Two junctions a level
+    (0.8^2 = 0.64) cover the paper network's losses beyond the equal split
+    at any depth over the seed's 30-45 degrees (at 45 degrees a level of the
+    outermost path keeps 0.66 of the equal-share amplitude, at 35 degrees
+    0.78); measured on the seed's networks up to N = 6 at 35 and 45 degrees,
+    lenses, honeycombs and corners up to 89 degrees, the last exit's peak
+    comes before 0.9 t_end.  The
     thresholds err low on purpose: lowering them a hundredfold changes no
     recorded peak, whereas a threshold above a weak leading pulse would miss it.
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import GranularGraphError
 from . import kernels
 
 __all__ = ["Stepper", "INTEGRATORS"]
@@ -74,7 +75,7 @@ class Stepper:
                  probe_stride: int = 0, probe_capacity: int = 0, energy_stride: int = 0,
                  energy_capacity: int = 0):
         if integrator not in INTEGRATORS:
-            raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
+            raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
         self.model = model
         self.dt = float(dt)
         self.integrator = integrator
