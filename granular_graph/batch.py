@@ -91,12 +91,15 @@ class BatchResult:
     log_amplitude, time : ndarray, shape (B, X)
     words : ndarray of int, shape (B, X, 3)
         Counts of splits, corners and recombinations on each leading path.
+    r : tuple
+        The exits' ``r`` (the builder's normalised distance to the middle axis, or None).
     """
 
     exit_names: tuple
     log_amplitude: np.ndarray
     time: np.ndarray
     words: np.ndarray
+    r: tuple = ()
 
     @property
     def amplitude(self) -> np.ndarray:
@@ -226,7 +229,7 @@ def propagate_batch(
         lf = (ref.log_amplitude[None] + shift[:, None, None]).reshape(m * b, x)
         t = (ref.time[None] * np.exp(-shift * HERTZ.speed_exponent)[:, None, None]).reshape(m * b, x)
         w = np.broadcast_to(ref.words[None], (m, b, x, 3)).reshape(m * b, x, 3)
-        return BatchResult(ref.exit_names, lf, t, w)
+        return BatchResult(ref.exit_names, lf, t, w, ref.r)
     return _result(batch, *_run_chunks(batch, design, log_inc, amplitude_rtol, merge_window, chunk))
 
 
@@ -237,11 +240,11 @@ def _run_chunks(batch, design, log_inc, amplitude_rtol, merge_window, chunk):
 
 
 def _result(batch, lf, t, w) -> BatchResult:
-    names = [r.node for r in batch.template.exits]
+    exits = batch.template.exits
     order = {n: k for k, n in enumerate(batch.template.graph)}
-    perm = sorted(range(len(names)), key=lambda k: order[names[k]])
-    return BatchResult(exit_names=tuple(names[k] for k in perm), log_amplitude=lf[:, perm], time=t[:, perm],
-                       words=w[:, perm])
+    perm = sorted(range(len(exits)), key=lambda k: order[exits[k].node])
+    return BatchResult(exit_names=tuple(exits[k].node for k in perm), log_amplitude=lf[:, perm], time=t[:, perm],
+                       words=w[:, perm], r=tuple(exits[k].r for k in perm))
 
 
 def _run(batch, design, log_inc, amplitude_rtol, merge_window):
@@ -257,5 +260,6 @@ def _run(batch, design, log_inc, amplitude_rtol, merge_window):
                               merge_window=merge_window, ops=engine.ARRAY, log_travel=travel, log_duration=duration)
     lf = np.stack([np.broadcast_to(f, len(design)) for f, _, _ in res.exits], axis=1)
     t = np.stack([t for _, t, _ in res.exits], axis=1)
-    w = np.stack([np.stack([np.broadcast_to(c, len(design)) for c in w], axis=1) for _, _, w in res.exits], axis=1)
+    w = np.stack([np.stack([np.broadcast_to(c, len(design)) for c in engine.unpack_word(w)], axis=1)
+                  for _, _, w in res.exits], axis=1)
     return lf, t, w.astype(np.int16)  # path counts stay small; int16 keeps amplitude grids light

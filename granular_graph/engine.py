@@ -40,7 +40,7 @@ Examples
 >>> import math
 >>> scene = compile_scene(paper_network(2))
 >>> res = leading_pass(scene, [math.log(48.7)], [0.0])
->>> [(round(math.exp(lf), 4), w) for lf, t, w in res.exits]
+>>> [(round(math.exp(lf), 4), unpack_word(w)) for lf, t, w in res.exits]
 [(12.7977, (2, 2, 0)), (24.3274, (2, 1, 1)), (12.7977, (2, 2, 0))]
 """
 
@@ -54,11 +54,29 @@ import numpy as np
 from .compile import CompiledScene, Exit, FanOut, Merge, Source
 from .contact import HERTZ
 
-__all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "arrival", "before", "merge_pulses",
-           "leading_pass", "SPEED"]
+__all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "Pulses", "arrival", "before", "merge_pulses",
+           "first_out", "leading_pass", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
 
 SPEED = HERTZ.speed_exponent
 """The solitary-wave speed grows as F**SPEED (1/6 for Hertz)."""
+
+
+WORD_S, WORD_C, WORD_M = 1 << 40, 1 << 20, 1
+"""A path word (counts of splits, corners, recombinations) packed in one integer, S * 2^40 + C * 2^20 + M:
+integer order is the words' lexicographic order, and a junction adds one constant."""
+_FAN_OUT_WORD = (WORD_S, WORD_C)  # FanOut.word_index 0: a split, 1: a corner
+_FIELD = (1 << 20) - 1
+
+
+def unpack_word(w):
+    """``(S, C, M)`` of a packed path word (ints, or int arrays).
+
+    Examples
+    --------
+    >>> unpack_word(3 * WORD_S + 2 * WORD_C + WORD_M)
+    (3, 2, 1)
+    """
+    return w >> 40, (w >> 20) & _FIELD, w & _FIELD
 
 
 class Ops:
@@ -76,9 +94,9 @@ class Ops:
         return not c
 
     @staticmethod
-    def rows(values):
-        """A list indexed per element: ``rows(v)[idx]`` is, per element, the entry ``idx`` chooses."""
-        return values
+    def gather(values, idx):
+        """``[values[i] for i in idx]``; with rows, per element, ``i`` being a row of indices."""
+        return [values[i] for i in idx]
 
     @staticmethod
     def table(table, mask):
@@ -89,7 +107,9 @@ class Ops:
     @staticmethod
     def order(t, lf, w):
         """Input positions in order of arrival: time, then the larger, then the smaller word, then position."""
-        return sorted(range(len(t)), key=lambda q: (t[q], -lf[q], w[q][0], w[q][1], w[q][2]))
+        if len(t) == 2:
+            return [0, 1] if before(t[0], lf[0], w[0], t[1], lf[1], w[1]) else [1, 0]
+        return sorted(range(len(t)), key=lambda q: (t[q], -lf[q], w[q]))
 
     @staticmethod
     def zeros_like(x):
@@ -103,8 +123,20 @@ class _ArrayOps(Ops):
     not_ = staticmethod(np.logical_not)
 
     @staticmethod
-    def rows(values):
-        return _Rows(values)
+    def gather(values, idx):
+        if all(v is values[0] for v in values):
+            return [values[0]] * len(idx)
+        out = []
+        for i in idx:
+            if isinstance(i, (int, np.integer)):
+                out.append(values[i])
+                continue
+            # a chain of where()s: for the few inputs of a merge, much faster than np.choose
+            g = values[0]
+            for r in range(1, len(values)):
+                g = np.where(i == r, values[r], g)
+            out.append(g)
+        return out
 
     @staticmethod
     def table(table, mask):
@@ -118,33 +150,13 @@ class _ArrayOps(Ops):
             return [np.where(first, 0, 1), np.where(first, 1, 0)]
         T = np.asarray(np.broadcast_arrays(*t))
         keys = [np.broadcast_to(np.arange(len(t)).reshape((-1,) + (1,) * (T.ndim - 1)), T.shape)]
-        keys += [np.broadcast_to(np.asarray([x[c] for x in w]), T.shape) for c in (2, 1, 0)]
+        keys += [np.broadcast_to(np.asarray(w), T.shape)]
         keys += [np.broadcast_to(-np.asarray(lf), T.shape), T]
         return list(np.lexsort(keys, axis=0))
 
     @staticmethod
     def zeros_like(x):
         return np.zeros(np.shape(x), dtype=np.int64)
-
-
-class _Rows(list):
-    """A list of per-element rows, indexed per element by a row of indices (gather and scatter)."""
-
-    def __getitem__(self, idx):
-        if isinstance(idx, (int, np.integer)):
-            return list.__getitem__(self, idx)
-        # a chain of where()s: for the few inputs of a merge, much faster than np.choose
-        out = list.__getitem__(self, 0)
-        for r in range(1, len(self)):
-            out = np.where(idx == r, list.__getitem__(self, r), out)
-        return out
-
-    def __setitem__(self, idx, value):
-        if isinstance(idx, (int, np.integer)):
-            list.__setitem__(self, idx, value)
-            return
-        for r in range(len(self)):
-            list.__setitem__(self, r, np.where(idx == r, value, list.__getitem__(self, r)))
 
 
 SCALAR = Ops()
@@ -201,9 +213,7 @@ def before(t1, lf1, w1, t2, lf2, w2):
     tie = t1 == t2
     if not (tie if type(tie) is bool else tie.any()):
         return t1 < t2  # no tie in time anywhere: the rest of the order is not needed
-    (s1, c1, m1), (s2, c2, m2) = w1, w2
-    word_le = (s1 < s2) | ((s1 == s2) & ((c1 < c2) | ((c1 == c2) & (m1 <= m2))))
-    return (t1 < t2) | ((t1 == t2) & ((lf1 > lf2) | ((lf1 == lf2) & word_le)))
+    return (t1 < t2) | (tie & ((lf1 > lf2) | ((lf1 == lf2) & (w1 <= w2))))
 
 
 @dataclass
@@ -247,46 +257,50 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
         ``(mask, indices of the pulses that formed it in order of arrival)``; :func:`leading_pass` records what the leading pulse of each merge got.
     """
     order = ops.order(p.t, p.lf, p.w)
-    T, LF, dur, fallback = ops.rows(p.t), ops.rows(p.lf), ops.rows(log_duration), ops.rows(log_fallback)
-    CH = ops.rows(p.chain) if p.chain is not None else None
-    W = None if ops.scalar else [ops.rows([w[c] for w in p.w]) for c in range(3)]
-    used = ops.rows([False] * len(p.t))
+    n = len(order)
+    # Everything per pulse in order of arrival, once; the rule below then indexes by position only.
+    T, LF = ops.gather(p.t, order), ops.gather(p.lf, order)
+    W = ops.gather(p.w, order)
+    CH = order if p.chain is None else ops.gather(p.chain, order)
+    DUR, FB = ops.gather(log_duration, CH), ops.gather(log_fallback, CH)
+    used = [False] * n
     out = []
-    for q, a in enumerate(order):
-        skip = used[a]
-        if skip if ops.scalar else skip.all():
-            continue
+    for q in range(n):
+        skip = used[q]
+        if skip if ops.scalar else skip is not False and skip.all():
+            continue  # every element's pulse went out in an earlier group
         live = ops.not_(skip)
-        ta, lfa, ka = T[a], LF[a], a if CH is None else CH[a]
-        window = merge_window * ops.exp(dur[ka] - lfa * SPEED)
+        ta, lfa, ka = T[q], LF[q], CH[q]
+        if q + 1 == n:  # the last pulse can only pass alone
+            out.append((live, lfa + FB[q], ta, W[q] + WORD_C, (1 << ka, [order[q]]) if ops.scalar else 1 << ka))
+            continue
+        window = merge_window * ops.exp(DUR[q] - lfa * SPEED)
         mask = 1 << ka
-        group = []  # (pulse, its chain, its time, grouped?) of the later pulses that join a's group
-        for b in order[q + 1:]:
-            tb = T[b]
+        group = []  # (position, its chain, its time, grouped?) of the later pulses that join q's group
+        for r in range(q + 1, n):
+            tb = T[r]
             if ops.scalar and tb - ta > window:
                 break  # in order of arrival: no later pulse coincides either
-            kb = b if CH is None else CH[b]
-            g = live & ops.not_(used[b]) & ((mask >> kb & 1) == 0) & (tb - ta <= window) & \
-                (abs(LF[b] - lfa) <= amplitude_rtol)
+            kb = CH[r]
+            g = live & ops.not_(used[r]) & ((mask >> kb & 1) == 0) & (tb - ta <= window) & \
+                (abs(LF[r] - lfa) <= amplitude_rtol)
             if ops.scalar and not g:
                 continue
             mask = mask | ops.where(g, 1 << kb, 0)
-            group.append((b, kb, tb, g))
+            group.append((r, kb, tb, g))
         lt, active = ops.table(table, mask)
         rec = live & (mask != (1 << ka)) & ((active >> ka & 1) == 1)
         # The recombined pulse leaves when the last of the chains taking part arrives.
-        last, who = ta, [a]
-        for b, kb, tb, g in group:
+        last, who = ta, [order[q]]
+        for r, kb, tb, g in group:
             member = g & rec & ((active >> kb & 1) == 1)
             last = ops.where(member & (tb > last), tb, last)
-            used[b] = used[b] | member
+            used[r] = used[r] | member
             if ops.scalar and member:
-                who.append(b)
-        used[a] = used[a] | live
-        lf_out = ops.where(rec, lfa + lt, lfa + fallback[ka])
+                who.append(order[r])
+        lf_out = ops.where(rec, lfa + lt, lfa + FB[q])
         t_out = ops.where(rec, last, ta)
-        wa = p.w[a] if ops.scalar else [Wc[a] for Wc in W]
-        w_out = (wa[0], wa[1] + ops.not_(rec) * 1, wa[2] + rec * 1)
+        w_out = W[q] + ops.where(rec, WORD_M, WORD_C)
         parts = ops.where(rec, active, 1 << ka)
         if ops.scalar:  # which pulses formed it, in order of arrival (for the trailing pass's record)
             parts = (parts, who)
@@ -296,11 +310,17 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
 
 def first_out(outs, ops: Ops = SCALAR):
     """The leading outgoing pulse: the first to leave among the valid outputs of :func:`merge_pulses`."""
+    if ops.scalar:  # every output is valid; the same order, without the per-field selects
+        best = outs[0]
+        for o in outs[1:]:
+            if not before(best[2], best[1], best[3], o[2], o[1], o[3]):
+                best = o
+        return best[1], best[2], best[3], best[4]
     _, lf, t, w, parts = outs[0]
     for valid, lf2, t2, w2, parts2 in outs[1:]:
         take = valid & ops.not_(before(t, lf, w, t2, lf2, w2))
-        lf, t, parts = ops.where(take, lf2, lf), ops.where(take, t2, t), ops.where(take, parts2, parts)
-        w = tuple(ops.where(take, b, a) for a, b in zip(w, w2))
+        lf, t, w, parts = ops.where(take, lf2, lf), ops.where(take, t2, t), ops.where(take, w2, w), \
+            ops.where(take, parts2, parts)
     return lf, t, w, parts
 
 
@@ -311,7 +331,7 @@ class LeadingResult:
     Attributes
     ----------
     chains : list
-        Per chain ``(lf, t_start, t_end, word)`` of its leading pulse (None if no pulse reached it).
+        Per chain ``(lf, t_start, t_end, word)`` of its leading pulse (``word`` packed: :func:`unpack_word`).
     exits : list
         Per :class:`~granular_graph.compile.Exit` record, in record order, ``(lf, t, word)``.
     merges : dict
@@ -362,8 +382,8 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
     for rec in scene.records:
         kind = type(rec)
         if kind is FanOut:
-            f, t, (s, c, m) = arrive(rec.chain_in)
-            w = (s + 1, c, m) if rec.word_index == 0 else (s, c + 1, m)
+            f, t, w = arrive(rec.chain_in)
+            w = w + _FAN_OUT_WORD[rec.word_index]
             for o, lt in zip(rec.chains_out, rec.log_coefficients):
                 lf[o], ts[o], word[o] = f + lt, t, w
         elif kind is Merge:
@@ -376,8 +396,7 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
         elif kind is Source:
             o = rec.chain_out
             lf[o], ts[o] = log_incident[k_src], t0[k_src]
-            z = ops.zeros_like(lf[o])
-            word[o] = (z, z, z)
+            word[o] = ops.zeros_like(lf[o])
             k_src += 1
         else:  # Exit
             exits.append(arrive(rec.chain_in))

@@ -83,7 +83,7 @@ def paper_lattice_pass(
     a = math.radians(alpha_deg)
     d = bead.diameter
     off = log_wave_speed(bead, 0.0)  # log V = off + log(F) / 6
-    log_w = math.log(pulse_width(bead))
+    log_dur = math.log(pulse_width(bead)) - off  # log of the pulse duration at 1 N
     lts, ltc, ltm = coef.log_split(a), coef.log_corner(a), coef.log_recombine(a)
     table = engine.DenseTable([0.0, 0.0, 0.0, ltm], [0, 0, 0, 0b11])  # both chains push at every merge
     log_diag, log_link = math.log((branch_beads + 1) * d), math.log((nl + 1) * d)
@@ -95,31 +95,28 @@ def paper_lattice_pass(
     # The first split, after the entry chain.
     s_lf = np.array([lf0])
     s_t = travel(np.zeros(1), s_lf, math.log((entry_beads + 1) * d))
-    s_w = np.zeros((1, 3), dtype=np.int64)
+    s_w = np.zeros(1, dtype=np.int64)  # packed path words (engine.unpack_word)
     for k in range(1, levels + 1):
         b_lf = s_lf + lts  # on the diagonals out of the k splits of level k - 1
         b_t = travel(s_t, b_lf, log_diag)
-        b_w = s_w.copy()
-        b_w[:, 0] += 1
+        b_w = s_w + engine.WORD_S
         # node (k, j) takes the lower branch of split j - 1 and the upper branch of split j
         lf = np.empty(k + 1)
         t = np.empty(k + 1)
-        w = np.empty((k + 1, 3), dtype=np.int64)
-        lf[0], t[0], w[0] = b_lf[0] + ltc, b_t[0], b_w[0] + (0, 1, 0)
-        lf[k], t[k], w[k] = b_lf[k - 1] + ltc, b_t[k - 1], b_w[k - 1] + (0, 1, 0)
+        w = np.empty(k + 1, dtype=np.int64)
+        lf[0], t[0], w[0] = b_lf[0] + ltc, b_t[0], b_w[0] + engine.WORD_C
+        lf[k], t[k], w[k] = b_lf[k - 1] + ltc, b_t[k - 1], b_w[k - 1] + engine.WORD_C
         if k > 1:
             # node (k, j), 0 < j < k, merges the branches from splits j - 1 and j: the engine's merge
             # rule on rows over the level's junctions
-            p = engine.Pulses([b_t[:-1], b_t[1:]], [b_lf[:-1], b_lf[1:]],
-                              [tuple(b_w[:-1, c] for c in range(3)), tuple(b_w[1:, c] for c in range(3))], None)
-            outs = engine.merge_pulses(p, [log_w - off, log_w - off], [ltc, ltc], table,
-                                       amplitude_rtol, merge_window, engine.ARRAY)
-            f1, t1, w1, _ = engine.first_out(outs, engine.ARRAY)
-            lf[1:k], t[1:k] = f1, t1
-            w[1:k] = np.stack(w1, axis=1)
+            p = engine.Pulses([b_t[:-1], b_t[1:]], [b_lf[:-1], b_lf[1:]], [b_w[:-1], b_w[1:]], None)
+            outs = engine.merge_pulses(p, [log_dur, log_dur], [ltc, ltc], table, amplitude_rtol, merge_window,
+                                       engine.ARRAY)
+            lf[1:k], t[1:k], w[1:k], _ = engine.first_out(outs, engine.ARRAY)
         if k < levels:
             s_lf, s_t, s_w = lf, travel(t, lf, log_link), w
         else:
             t = travel(t, lf, math.log((exit_beads + 1) * d))
-            return LatticeResult(r=0.5 - np.arange(k + 1) / k, log_amplitude=lf, time=t, words=w)
+            return LatticeResult(r=0.5 - np.arange(k + 1) / k, log_amplitude=lf, time=t,
+                                 words=np.stack(engine.unpack_word(w), axis=1))
     raise AssertionError("unreachable")  # pragma: no cover

@@ -73,6 +73,7 @@ from .network import check_excitation
 
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY"]
 
+_FIELD = engine.WORD_C - 1  # one count of a packed path word (engine.unpack_word, inlined in the hot loop)
 _TIE_LOG = 1e-12  # log amplitudes this close are a tie between coalescing trailing pulses
 
 
@@ -259,11 +260,13 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges) -
     exit_rows = []
     for rec in scene.exits:
         lf, _, t1, w = carried[rec.chain_in][0]
-        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": w[0], "C": w[1], "M": w[2]}))
+        s, c, m = engine.unpack_word(w)
+        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": s, "C": c, "M": m}))
     order = {n: k for k, n in enumerate(scene.graph)}
     exit_rows.sort(key=lambda row: order[row.node])
     return Propagation(
-        chains={e: tuple(Pulse(*p) for p in carried[i]) for i, e in enumerate(scene.edges)},
+        chains={e: tuple(Pulse(lf, t0, t1, (w >> 40, (w >> 20) & _FIELD, w & _FIELD)) for lf, t0, t1, w in carried[i])
+                for i, e in enumerate(scene.edges)},
         exits=tuple(exit_rows),
         incident=incident,
         leading_only=leading_only,
@@ -321,10 +324,9 @@ def _trailing(scene, incident, amplitude_rtol, merge_window, log_prune, max_puls
     for rec in scene.records:
         if isinstance(rec, FanOut):
             arrived = arrive(rec.chain_in)
-            c = rec.word_index
+            bump = engine.WORD_C if rec.word_index else engine.WORD_S
             for o, lt in zip(rec.chains_out, rec.log_coefficients):
-                depart(o, [(lf + lt, t1, tuple(x + 1 if q == c else x for q, x in enumerate(w)))
-                           for lf, _, t1, w in arrived])
+                depart(o, [(lf + lt, t1, w + bump) for lf, _, t1, w in arrived])
         elif isinstance(rec, Merge):
             p = engine.Pulses([], [], [], [])
             for q, i in enumerate(rec.chains_in):
@@ -340,7 +342,7 @@ def _trailing(scene, incident, amplitude_rtol, merge_window, log_prune, max_puls
             depart(rec.chain_out, [(lf, t, w) for valid, lf, t, w, _ in outs if valid])
         elif isinstance(rec, Source):
             a, t0 = sources[k_src]
-            departing[rec.chain_out] = [(math.log(a), t0, (0, 0, 0))]
+            departing[rec.chain_out] = [(math.log(a), t0, 0)]
             k_src += 1
         else:
             arrive(rec.chain_in)

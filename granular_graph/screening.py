@@ -48,26 +48,50 @@ from .scenefile import load_sweep  # the sweep-file reader lives with the scene 
 __all__ = ["OBJECTIVES", "screen", "design_grid", "design_key", "evaluate_designs", "load_sweep", "grid_values"]
 
 
-def _max_exit(res) -> float:
-    return max(row.amplitude for row in res.exits)
+def _exit_arrays(res):
+    """``(amplitude, log amplitude, time)`` as (B, X) arrays and the exits' ``r``, of one result or a batch.
+
+    ``res`` is a :class:`~granular_graph.propagation.Propagation` (or any object with
+    ``.exits`` rows: node, r, amplitude, log_amplitude, time -- a DEM result's view) or a
+    :class:`~granular_graph.batch.BatchResult`.
+    """
+    if hasattr(res, "exits"):
+        rows = res.exits
+        return (np.array([[row.amplitude for row in rows]]), np.array([[row.log_amplitude for row in rows]]),
+                np.array([[row.time for row in rows]]), [row.r for row in rows])
+    return res.amplitude, res.log_amplitude, res.time, list(res.r)
 
 
-def _middle_exit(res) -> float:
-    rows = [row for row in res.exits if row.r is not None] or list(res.exits)
-    return min(rows, key=lambda row: abs(row.r) if row.r is not None else 0.0).amplitude
+def _max_exit(res):
+    return _single(res, _exit_arrays(res)[0].max(axis=1))
 
 
-def _exit_spread(res) -> float:
-    rows = [row for row in res.exits if row.r is not None]
-    r = np.array([abs(row.r) for row in rows])
-    if len(rows) < 2 or np.ptp(r) == 0:
-        return math.nan
-    return float(-np.polyfit(r, [row.log_amplitude for row in rows], 1)[0])
+def _middle_exit(res):
+    amp, _, _, r = _exit_arrays(res)
+    known = [q for q, x in enumerate(r) if x is not None] or list(range(len(r)))
+    col = min(known, key=lambda q: abs(r[q]) if r[q] is not None else 0.0)
+    return _single(res, amp[:, col])
 
 
-def _arrival_spread(res) -> float:
-    t = [row.time for row in res.exits]
-    return max(t) - min(t)
+def _exit_spread(res):
+    _, lf, _, r = _exit_arrays(res)
+    cols = [q for q, x in enumerate(r) if x is not None]
+    x = np.array([abs(r[q]) for q in cols])
+    if len(cols) < 2 or np.ptp(x) == 0:
+        return _single(res, np.full(lf.shape[0], math.nan))
+    # least-squares slope of log F against |r|, for every design at once (np.polyfit's fit, column-wise)
+    slope = np.polyfit(x, lf[:, cols].T, 1)[0]
+    return _single(res, -slope)
+
+
+def _arrival_spread(res):
+    t = _exit_arrays(res)[2]
+    return _single(res, t.max(axis=1) - t.min(axis=1))
+
+
+def _single(res, values):
+    """A float for one result, the array for a batch."""
+    return float(values[0]) if hasattr(res, "exits") else values
 
 
 OBJECTIVES: dict[str, Callable] = {
@@ -76,6 +100,9 @@ OBJECTIVES: dict[str, Callable] = {
     "exit_spread": _exit_spread,
     "arrival_spread": _arrival_spread,
 }
+"""Built-in objectives: ``f(result) -> float`` of a :class:`~granular_graph.propagation.Propagation`
+(or a DEM result's exits), and an array over designs of a :class:`~granular_graph.batch.BatchResult`:
+one formula for both, so a screened row equals the objective of its scalar pass."""
 
 
 def grid_values(name: str, spec) -> list:
@@ -171,9 +198,10 @@ def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, mode
                      dem_options: dict | None = None) -> list[dict]:
     """Rows (parameters, objective, key) of ``designs``; runs in a worker process.
 
-    Every design is built, validated and passed on its own (about 2 ms for an
-    N = 6 paper network, most of it building and compiling the scene); the
-    objective sees its full :class:`~granular_graph.propagation.Propagation`.
+    Every design is built, validated and compiled on its own (about 2 ms for an
+    N = 6 paper network).  A built-in objective then runs on the batched engine,
+    the designs grouped by topology; a callable objective sees each design's full
+    :class:`~granular_graph.propagation.Propagation`.
     ``keys`` are the designs' keys as the caller computed them (a callable
     objective's name may read differently in another process).
     """
@@ -182,19 +210,40 @@ def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, mode
     from .topologies import from_spec
 
     fn = OBJECTIVES[objective] if isinstance(objective, str) else objective
-    rows = []
-    for k, params in enumerate(designs):
-        spec = _resolve(base, params)
-        G = from_spec(spec)
-        if model == "dem":
-            from .dem import simulate
+    specs = [_resolve(base, params) for params in designs]
+    if model == "analytic" and isinstance(objective, str):
+        values = _batched_objective(specs, fn)
+    else:
+        values = []
+        for spec in specs:
+            G = from_spec(spec)
+            if model == "dem":
+                from .dem import simulate
 
-            value = float(fn(_DemExits(simulate(G, **(dem_options or {})))))
-        else:
-            value = float(fn(propagate(G)))
-        key = keys[k] if keys is not None else design_key(spec, objective)
-        rows.append({**params, "objective": value, "key": key})
-    return rows
+                values.append(float(fn(_DemExits(simulate(G, **(dem_options or {}))))))
+            else:
+                values.append(float(fn(propagate(G))))
+    return [{**params, "objective": float(value), "key": keys[k] if keys is not None else design_key(spec, objective)}
+            for k, (params, spec, value) in enumerate(zip(designs, specs, values))]
+
+
+def _batched_objective(specs: list[dict], fn) -> list[float]:
+    """A built-in objective of every design, the designs grouped by topology and each group run
+    on the leading-pass engine at once (:mod:`granular_graph.batch`)."""
+    from .batch import propagate_batch, stack
+    from .compile import compile_scene
+    from .topologies import from_spec
+
+    scenes = [compile_scene(from_spec(spec)) for spec in specs]
+    groups: dict = {}
+    for k, sc in enumerate(scenes):
+        groups.setdefault((sc.topology(), tuple(r.r for r in sc.exits)), []).append(k)
+    values = [math.nan] * len(scenes)
+    for members in groups.values():
+        out = fn(propagate_batch(stack([scenes[k] for k in members])))
+        for k, v in zip(members, out):
+            values[k] = float(v)
+    return values
 
 
 def _read_done(out: Path):
