@@ -26,6 +26,20 @@ scene, and their natural logs.  Angles are **in radians**.
   They are derived, and shown to reduce to T_S, T_C and T_M, by
   :mod:`granular_graph.symbolic.collisions`; ``docs/theory.md`` gives the steps.
 
+**The symbolic side is the spec.**  Every closed form here (the seed's three,
+the k-way split's velocity ratios, the merge's velocity ratio and impulses, the
+network laws) is the float transcription of the expression
+:mod:`granular_graph.symbolic.collisions` (and :mod:`~granular_graph.symbolic.laws`)
+derives from the collision equations, kept as plain-float code because
+:func:`~granular_graph.compile.compile_scene` evaluates it for every junction
+and must not import sympy.  ``tests/test_symbolic.py`` pins it to the symbolic
+forms to 1e-12 over a grid of bends, k-way splits, asymmetric and mixed-bead
+junctions (``test_numeric_junctions_follow_the_symbolic_closed_forms``,
+``test_numeric_network_laws_follow_the_symbolic_ones``); a change of physics
+goes into the symbolic side first.  The exponents (6/5 from amplitude to
+velocity ratios, 5/3 from amplitude to energy) are read from
+:data:`granular_graph.contact.HERTZ`.
+
 Each coefficient is a quasi-particle velocity ratio mapped to an amplitude
 ratio through :math:`V_{eff} = A\,F^{5/6}` (see :mod:`granular_graph.solitary`):
 :math:`T = \left(\frac{V_t}{V_i}\,\frac{A_i}{A_t}\right)^{6/5}`, where the
@@ -98,6 +112,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .contact import HERTZ
 from .errors import UnsupportedJunctionError
 from .materials import Bead
 from .solitary import effective_velocity
@@ -124,7 +139,8 @@ __all__ = [
     "te_side",
 ]
 
-_EXP = 6.0 / 5.0  # F_t/F_i = (V_t/V_i)^(6/5); pinned to the derived exponent by tests/test_symbolic*.py
+_EXP = HERTZ.amplitude_exponent  # F_t/F_i = (V_t/V_i)^(6/5) at one bead kind (V_eff ~ F^(5/6))
+_ENERGY = HERTZ.energy_exponent  # E ~ F^(5/3)
 
 
 def _out(a):
@@ -183,7 +199,7 @@ def log_prefactor(bead: Bead) -> float:
     >>> from granular_graph.materials import DEFAULT_BEAD
     >>> from granular_graph.solitary import effective_velocity
     >>> a = math.exp(log_prefactor(DEFAULT_BEAD))
-    >>> math.isclose(a * 48.7 ** (5 / 6), effective_velocity(DEFAULT_BEAD, 48.7))
+    >>> math.isclose(a * 48.7 ** HERTZ.velocity_exponent, effective_velocity(DEFAULT_BEAD, 48.7))
     True
     """
     return math.log(effective_velocity(bead, 1.0))
@@ -415,7 +431,7 @@ def log_merge_coefficient(
 
 def energy_fraction(amplitude_ratio):
     """Energy ratio of a pulse whose amplitude changes by ``amplitude_ratio`` (E ~ F^(5/3))."""
-    return _out(np.asarray(amplitude_ratio, dtype=float) ** (5.0 / 3.0))
+    return _out(np.asarray(amplitude_ratio, dtype=float) ** _ENERGY)
 
 
 def corner_energy_loss(alpha):
@@ -443,9 +459,9 @@ def xi0(alpha):
 
 def te_middle(alpha):
     """Energy transmitted per level to the middle exit, (T_S sqrt(T_C T_M))^(5/3)."""
-    return _out(np.exp(-5.0 / 3.0 / np.asarray(n0(alpha))))
+    return _out(np.exp(-_ENERGY / np.asarray(n0(alpha))))
 
 
 def te_side(alpha):
     """Energy transmitted per level to a side exit, (T_S T_C)^(5/3)."""
-    return _out(np.exp(5.0 / 3.0 * (np.asarray(log_split(alpha)) + log_corner(alpha))))
+    return _out(np.exp(_ENERGY * (np.asarray(log_split(alpha)) + log_corner(alpha))))

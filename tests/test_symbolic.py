@@ -14,6 +14,8 @@ import sympy as sp
 
 from granular_graph import coefficients as coef
 from granular_graph import solitary
+from granular_graph.contact import HERTZ, ContactLaw
+from granular_graph.errors import UnsupportedJunctionError
 from granular_graph.materials import DEFAULT_BEAD, VEROCLEAR, Bead, Material
 from granular_graph.symbolic import (
     ALPHA,
@@ -67,10 +69,131 @@ def test_quasi_particle_ratios_integrated_over_the_hump_are_solitary_constants()
 
 def test_v_eff_grows_as_force_to_five_sixths_and_energy_as_five_thirds():
     w = wave_relations()
-    assert w.exponent == sp.Rational(5, 6)
+    assert w.contact_exponent == sp.Rational(3, 2)
+    assert (w.speed_exponent, w.exponent, w.amplitude_exponent) == (sp.Rational(1, 6), sp.Rational(5, 6), sp.Rational(6, 5))
     assert w.energy_exponent == sp.Rational(5, 3)
     # The numeric coefficients use the derived exponent: F_t/F_i = (V_t/V_i)^(6/5), not the seed text's inverse.
-    assert coef._EXP == float(1 / w.exponent) == 1.2
+    a = math.radians(35.0)
+    assert coef.log_corner(a) == pytest.approx(float(w.amplitude_exponent) * math.log(math.cos(a)), rel=1e-15)
+
+
+# --- the numeric side follows the symbolic spec ------------------------------------------------
+
+
+def test_numeric_quasi_particle_follows_the_symbolic_spec():
+    w = wave_relations()
+    assert solitary.M_EFF_RATIO == pytest.approx(float(w.m_eff_ratio), rel=1e-12)
+    assert solitary.V_EFF_RATIO == pytest.approx(float(w.v_eff_ratio), rel=1e-12)
+    s = w.symbols
+    for bead in (DEFAULT_BEAD, GLASS, SOFT):
+        mat = bead.material
+        values = {s["rho"]: mat.density, s["E_r"]: mat.reduced_modulus, s["D"]: bead.diameter}
+        assert solitary.effective_mass(bead) == pytest.approx(float((w.m_eff_ratio * w.mass).subs(values)), rel=1e-12)
+        v = float(w.prefactor_material.subs({**values, s["p"]: solitary.PARTICLE_TO_CONTACT}) * 48.7**w.exponent)
+        assert solitary.effective_velocity(bead, 48.7) == pytest.approx(v, rel=1e-12)
+        assert solitary.amplitude_from_effective_velocity(bead, v) == pytest.approx(48.7, rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [HERTZ.exponent, 2.0, 3.0])
+def test_contact_law_exponents_are_the_derived_ones(n):
+    # contact.py states the exponents as formulas in n; the solitary-wave derivation gives them from the profile.
+    law = HERTZ if n == HERTZ.exponent else ContactLaw(exponent=n)
+    w = wave_relations(n)
+    assert float(w.contact_exponent) == law.exponent
+    assert law.speed_exponent == pytest.approx(float(w.speed_exponent), rel=1e-15)
+    assert law.velocity_exponent == pytest.approx(float(w.exponent), rel=1e-15)
+    assert law.amplitude_exponent == pytest.approx(float(w.amplitude_exponent), rel=1e-15)
+    assert law.energy_exponent == pytest.approx(float(w.energy_exponent), rel=1e-15)
+    strain = w.strain
+    assert law.strain_exponent == pytest.approx(float(w.symbols["F"] * sp.diff(sp.log(strain), w.symbols["F"])), rel=1e-15)
+    if law is HERTZ:
+        assert (HERTZ.speed_exponent, HERTZ.velocity_exponent, HERTZ.amplitude_exponent) == (1 / 6, 5 / 6, 6 / 5)
+
+
+def _mp_split(k):
+    th, mu = sp.symbols(f"theta_1:{k + 1}"), sp.symbols(f"mu_1:{k + 1}")
+    return sp.lambdify([th, mu], [split_velocity_ratio(th, mu, j) for j in range(k)], "mpmath")
+
+
+def _one_kind_ratios(mp_ratio, angles):
+    return [float(x) for x in mp_ratio[len(angles)]([mp.mpf(t) for t in angles], [mp.mpf(1)] * len(angles))]
+
+
+def _junction_cases():
+    """Bends (deg) of k-way splits and merges: the seed's, asymmetric, k = 1..4, both signs."""
+    rng = np.random.default_rng(9)
+    cases = [(a, -a) for a in (1.0, 15.0, 30.0, 35.0, 45.0, 60.0, 80.0)] + [(a,) for a in (0.0, 20.0, 35.0, 70.0)]
+    cases += [(50.0, -35.0), (40.0, -10.0), (60.0, 0.0, -60.0), (35.0, 5.0, -50.0), (70.0, 25.0, -25.0, -70.0)]
+    for k in (2, 3, 4):
+        for _ in range(3):
+            up = rng.uniform(1.0, 80.0, k - 1)
+            cases.append(tuple(sorted(up, reverse=True)) + (-rng.uniform(1.0, 80.0),))
+    return cases
+
+
+def test_numeric_junctions_follow_the_symbolic_closed_forms():
+    """coefficients.py is pinned to symbolic/collisions.py, its spec, to 1e-12 (mpmath references)."""
+    mp_ratio = {k: _mp_split(k) for k in (1, 2, 3, 4)}
+    rng = np.random.default_rng(6)
+    # Velocity ratios of k-way splits at any bends and mass ratios.
+    for k in (1, 2, 3, 4):
+        for _ in range(50):
+            th, mu = rng.uniform(-1.5, 1.5, k), rng.uniform(0.2, 5.0, k)
+            ref = [float(x) for x in mp_ratio[k]([mp.mpf(t) for t in th], [mp.mpf(m) for m in mu])]
+            assert list(coef.split_velocity_ratios(th, mu)) == pytest.approx(ref, rel=1e-12, abs=1e-14)
+    # Merge velocity ratio and impulses at any bends, mass ratios and incident velocities.
+    for k in (2, 3):
+        d = general_merge(k)
+        th, nu, vel = d.symbols["theta"], d.symbols["mass"], d.symbols["V"]
+        forms = sp.lambdify([th, nu, vel], [d.closed_forms[0]] + [d.solution[j] for j in d.unknowns[:k]], "mpmath")
+        for _ in range(50):
+            t, n, v = rng.uniform(0.0, 1.5, k), rng.uniform(0.2, 5.0, k), rng.uniform(0.2, 5.0, k)
+            ref = [float(x) for x in forms(*[[mp.mpf(x) for x in arr] for arr in (t, n, v)])]
+            assert coef.merge_velocity_ratio(t, n, v) == pytest.approx(ref[0], rel=1e-12)
+            assert list(coef.merge_impulses(t, n, v)) == pytest.approx(ref[1:], rel=1e-12, abs=1e-14)
+    # Amplitude ratios of concrete junctions, one bead kind and mixed beads.
+    pair = lambda b: (sp.Float(b.mass, 30), sp.Float(prefactor_value(b), 30))  # noqa: E731
+    for q, bends in enumerate(_junction_cases()):
+        angles = [math.radians(a) for a in bends]
+        sym_angles = [sp.Float(a, 30) for a in angles]
+        beads = [(DEFAULT_BEAD, GLASS, SOFT)[(q + j) % 3] for j in range(len(bends) + 1)]
+        if min(_one_kind_ratios(mp_ratio, angles)) > 0:
+            sym = split_coefficients(sym_angles)
+            assert [math.exp(x) for x in coef.log_split_coefficients(angles)] == pytest.approx(
+                [float(t) for t in sym], rel=1e-12)
+            if q % 3 == 0:  # mixed beads (slower symbolically): every third case
+                sym = split_coefficients(sym_angles, incoming=pair(beads[0]), outgoing=[pair(b) for b in beads[1:]])
+                num = coef.log_split_coefficients(angles, incoming=beads[0], outgoing=beads[1:])
+                assert [math.exp(x) for x in num] == pytest.approx([float(t) for t in sym], rel=1e-12)
+        if len(bends) >= 2:
+            mags = [abs(a) for a in angles]
+            for incoming, outgoing in ((None, None), (beads[1:], beads[0])):
+                try:
+                    num = coef.log_merge_coefficient(mags, incoming=incoming, outgoing=outgoing)
+                except UnsupportedJunctionError:
+                    continue
+                kw = {} if incoming is None else {"incoming": [pair(b) for b in incoming], "outgoing": pair(outgoing)}
+                sym = merge_coefficient([sp.Float(a, 30) for a in mags], **kw)
+                assert math.exp(num) == pytest.approx(float(sym), rel=1e-12)
+    # The seed's T_S, T_C, T_M, as closed forms and as the general junctions' symmetric cases.
+    ref = {name: sp.lambdify([ALPHA], expr, "mpmath") for name, expr in coefficients().items()}
+    for deg in np.linspace(0.0, 89.9, 200):
+        a = math.radians(deg)
+        t_s, t_c, t_m = (float(ref[name](mp.mpf(a))) for name in ("T_S", "T_C", "T_M"))
+        assert (coef.split(a), coef.corner(a), coef.recombine(a)) == pytest.approx((t_s, t_c, t_m), rel=1e-12)
+        assert [math.exp(x) for x in coef.log_split_coefficients([a, -a])] == pytest.approx([t_s, t_s], rel=1e-12)
+        assert math.exp(coef.log_corner_coefficient(a)) == pytest.approx(t_c, rel=1e-12)
+        assert math.exp(coef.log_merge_coefficient([a, -a])) == pytest.approx(t_m, rel=1e-12)
+
+
+def test_numeric_network_laws_follow_the_symbolic_ones():
+    laws = network_laws()
+    pairs = [(coef.n0, laws.n0), (coef.xi0, laws.xi0), (coef.te_middle, laws.te_middle), (coef.te_side, laws.te_side)]
+    for numeric, expr in pairs:
+        f = sp.lambdify([ALPHA], expr, "mpmath")
+        for deg in np.linspace(1.0, 85.0, 43):
+            a = math.radians(deg)
+            assert numeric(a) == pytest.approx(float(f(mp.mpf(a))), rel=1e-12)
 
 
 @pytest.mark.parametrize("bead", [DEFAULT_BEAD, GLASS, SOFT])

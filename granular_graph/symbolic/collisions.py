@@ -13,8 +13,15 @@ Contract
 * :func:`general_split` and :func:`general_merge` solve the impulse equations of
   a k-way junction with branches at any signed bends and of any masses; the
   closed forms :func:`split_velocity_ratio` and :func:`merge_velocity_ratio`
-  are what :mod:`granular_graph.coefficients` evaluates.  Their modelling
-  assumptions are the :data:`SPLIT_ASSUMPTION` and :data:`MERGE_ASSUMPTION` texts.
+  and the merge's impulses are **the spec** of the junction coefficients.
+  :mod:`granular_graph.coefficients` evaluates the same closed forms in plain
+  floats at compile time (``split_velocity_ratios``, ``merge_velocity_ratio``,
+  ``merge_impulses``, ``log_split_coefficients``, ``log_merge_coefficient``, the
+  seed's ``split``/``corner``/``recombine``), and
+  ``tests/test_symbolic.py::test_numeric_junctions_follow_the_symbolic_closed_forms``
+  pins them to these to 1e-12 over bends, k-way splits, asymmetric and
+  mixed-bead junctions.  Their modelling assumptions are the
+  :data:`SPLIT_ASSUMPTION` and :data:`MERGE_ASSUMPTION` texts.
 * :func:`split_coefficients`, :func:`corner_coefficient`,
   :func:`merge_coefficient` and :func:`merge_amplitude` give amplitude ratios
   of concrete junctions (sympy angles; optional beads as ``(mass, prefactor)``
@@ -153,8 +160,14 @@ class GeneralDerivation:
 
 
 def amplitude_exponent() -> sp.Rational:
-    """6/5: the power that maps a V_eff ratio to an amplitude ratio (1 / the derived 5/6)."""
-    return 1 / wave_relations().exponent
+    """6/5: the power that maps a V_eff ratio to an amplitude ratio (1 / the derived 5/6).
+
+    Examples
+    --------
+    >>> amplitude_exponent()
+    6/5
+    """
+    return wave_relations().amplitude_exponent
 
 
 @lru_cache(maxsize=None)
@@ -216,6 +229,7 @@ def seed_forms() -> dict:
     >>> seed_forms()["T_S"]   # sympy takes the factor 2**(6/5) out of the power
     2*2**(1/5)*(cos(alpha)/(2*cos(alpha)**2 + 1))**(6/5)
     """
+    # The exponent as the seed prints it: a transcription to compare with, not a derivation.
     c, e = sp.cos(ALPHA), sp.Rational(6, 5)
     return {"T_S": (2 * c / (2 * c**2 + 1)) ** e, "T_C": c**e, "T_M": (4 * c / (2 * c**2 + 1)) ** e}
 

@@ -38,6 +38,12 @@ def _tex(expr) -> str:
     return sp.latex(expr)
 
 
+def _frac(r) -> str:
+    """A derived rational exponent as ``p/q`` (inline, as the seed writes exponents)."""
+    r = sp.Rational(r)
+    return str(r.p) if r.q == 1 else f"{r.p}/{r.q}"
+
+
 def _block(*exprs) -> str:
     return "\n".join(f"$$ {e} $$\n" for e in exprs)
 
@@ -58,15 +64,15 @@ def _waves() -> list:
     out.append(
         "The inputs are Nesterenko's long-wave solution as `granular_graph/solitary.py` states it: the strain "
         "profile over one hump $s \\in [-\\pi/2, \\pi/2]$ (with $s = \\sqrt{10}\\,x/(5D)$), the speed, and the "
-        "peak contact force, with $c^2 = K D^{5/2}/m$ and the measured ratio $p = F/F_m$ of the particle "
-        f"force to the peak contact force of the exact discrete wave ($p = {PARTICLE_TO_CONTACT}$):"
+        f"peak contact force, with $c^2 = K D^{{{_frac(w.contact_exponent + 1)}}}/m$ and the measured ratio "
+        f"$p = F/F_m$ of the particle force to the peak contact force of the exact discrete wave ($p = {PARTICLE_TO_CONTACT}$):"
     )
     out.append("")
     out.append(_block(f"\\xi = {_tex(w.profile)}", f"V_s = {_tex(w.speed)}", f"F_m = {_tex(w.contact_force)}"))
     out.append(
         "Bead velocities are $v = V_s\\xi$. Summing over the beads of the hump ($dx/D$ beads per unit "
         "length) gives the momentum, the kinetic energy and the Hertz potential energy "
-        "$\\int_0^{D\\xi} K\\delta^{3/2}d\\delta$ per contact:"
+        f"$\\int_0^{{D\\xi}} K\\delta^{{{_frac(w.contact_exponent)}}}d\\delta$ per contact:"
     )
     out.append("")
     out.append(_block(f"P = {_tex(w.momentum)}", f"E_k = {_tex(w.kinetic_energy)}",
@@ -131,7 +137,7 @@ def _seed() -> list:
         out.append(f"Roots: {roots}. The physical root transmits:")
         out.append("")
         out.append(_block(f"\\frac{{V_t}}{{V_i}} = {_tex(d.velocity_ratio)}",
-                          f"{name} = \\left(\\frac{{V_t}}{{V_i}}\\right)^{{6/5}} = {_tex(d.coefficient)}"))
+                          f"{name} = \\left(\\frac{{V_t}}{{V_i}}\\right)^{{{_frac(col.amplitude_exponent())}}} = {_tex(d.coefficient)}"))
         out.append(
             f"The seed's form ${_tex(seed[name])}$ minus the derived one simplifies to {_zero(d.coefficient - seed[name])}. "
             f"At 30, 35, 45 degrees: {_num(d.coefficient, 30)}, {_num(d.coefficient, 35)}, {_num(d.coefficient, 45)}."
@@ -217,7 +223,7 @@ def _general() -> list:
     F = sp.Symbol("F", positive=True)
     F1, F2 = sp.symbols("F_1 F_2", positive=True)
     out.append(
-        "With $V_j = A_j F_j^{5/6}$, pulses of unequal amplitudes $F_1, F_2$ would give "
+        f"With $V_j = A_j F_j^{{{_frac(col.amplitude_exponent() ** -1)}}}$, pulses of unequal amplitudes $F_1, F_2$ would give "
         f"$F_t = {_tex(col.merge_amplitude([F1, F2], [a, -a]))}$; at equal amplitudes this is "
         f"$F\\,T_M$ exactly (difference: {_zero(col.merge_amplitude([F, F], [a, -a]) - F * seed['T_M'])}), with "
         "no ratio to cancel. The pass recombines only pulses that are equal (`amplitude_rtol`) and coincide "
@@ -265,8 +271,9 @@ def _laws() -> list:
         "gives 1.557; its Table also has 2.88 for $N_0$)."
     )
     out.append("")
-    out.append(_block(f"T^E_{{middle}} = T_{{middle}}^{{5/3}} = {_tex(laws.te_middle)}",
-                      f"T^E_{{side}} = T_{{side}}^{{5/3}} = {_tex(laws.te_side)}"))
+    e = _frac(wave_relations().energy_exponent)
+    out.append(_block(f"T^E_{{middle}} = T_{{middle}}^{{{e}}} = {_tex(laws.te_middle)}",
+                      f"T^E_{{side}} = T_{{side}}^{{{e}}} = {_tex(laws.te_side)}"))
     out.append(
         f"equal to the seed's Eqs. TE and TEside (differences {_zero(laws.te_middle - seed['TE_middle'])} and "
         f"{_zero(laws.te_side - seed['TE_side'])}); from 30 to 45 degrees $T^E_{{middle}}$ goes from "

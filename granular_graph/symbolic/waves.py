@@ -2,28 +2,45 @@ r"""Solitary-wave relations as sympy expressions: the quasi-particle and V_eff =
 
 Contract
 --------
-:func:`wave_relations` derives, from Nesterenko's long-wave solution that
-:mod:`granular_graph.solitary` states, everything the junction coefficients
-need, and returns it as a frozen :class:`WaveRelations`:
+This module is **the spec** of the quasi-particle.  :func:`wave_relations`
+derives, from Nesterenko's long-wave solution of a chain whose contacts push
+with :math:`F = K\delta^n` (``n`` read from
+:data:`granular_graph.contact.HERTZ`, 3/2), everything the junction
+coefficients need, and returns it as a frozen :class:`WaveRelations`:
 
 * the quasi-particle ratios :math:`m_{eff}/m = 18\sqrt{10}\pi/133` and
-  :math:`V_{eff}/v_m = 133/96`, by integrating momentum and energy over the hump
-  (``solitary.M_EFF_RATIO`` and ``V_EFF_RATIO`` are their floats);
+  :math:`V_{eff}/v_m = 133/96`, by integrating momentum and energy over the hump;
 * :math:`V_{eff} = A F^{5/6}` as a function of the particle force ``F``: the
   exponent (5/6) and the per-bead prefactor ``A``, in the chain constants and in
   the material parameters :math:`\rho, E, \nu, D`;
-* the energy :math:`E \propto F^{5/3}`.
+* the exponents that follow from ``n``: the speed's (1/6), the velocity's (5/6),
+  the amplitude a velocity ratio maps to (6/5), the energy's (5/3).
 
-The inputs are the relations ``solitary.py`` documents, with the measured
-``solitary.PARTICLE_TO_CONTACT`` kept as the symbol ``p``; ``tests/test_symbolic.py``
-checks every derived expression against ``solitary.py``'s numbers, so the two
-cannot drift apart.
+The numeric side follows it and is pinned to it by ``tests/test_symbolic.py``
+(``test_numeric_quasi_particle_follows_the_symbolic_spec`` and
+``test_contact_law_exponents_are_the_derived_ones``):
+``solitary.M_EFF_RATIO`` and ``solitary.V_EFF_RATIO`` are the floats of
+:attr:`WaveRelations.m_eff_ratio` and :attr:`WaveRelations.v_eff_ratio`;
+``solitary.effective_mass``, ``solitary.effective_velocity`` and
+``solitary.amplitude_from_effective_velocity`` evaluate
+:attr:`WaveRelations.mass` times that ratio and
+:attr:`WaveRelations.prefactor_material` (``coefficients.log_prefactor`` is its
+log); ``HERTZ.speed_exponent``, ``velocity_exponent``, ``amplitude_exponent``
+and ``energy_exponent`` are the floats of the exponents derived here.  The one
+input kept as a number is the measured ``solitary.PARTICLE_TO_CONTACT``, as the
+symbol ``p``.
+
+The long-wave solution is written for any ``n > 1`` (the profile
+:math:`\cos^{2/(n-1)}`, the speed :math:`\sqrt{2/(n+1)}\,c\,\xi_m^{(n-1)/2}`,
+which solve Nesterenko's equation with dispersion :math:`nD^2/(6(n+1))`), and
+``n`` is substituted before the hump integrals, which sympy closes when
+:math:`2/(n-1)` is an integer (n = 3/2, 2, 3, ...).
 
 Examples
 --------
 >>> w = wave_relations()
->>> w.exponent, w.energy_exponent
-(5/6, 5/3)
+>>> w.contact_exponent, w.speed_exponent, w.exponent, w.amplitude_exponent, w.energy_exponent
+(3/2, 1/6, 5/6, 6/5, 5/3)
 >>> w.v_eff_ratio, w.m_eff_ratio
 (133/96, 18*sqrt(10)*pi/133)
 """
@@ -35,6 +52,7 @@ from functools import lru_cache
 
 import sympy as sp
 
+from ..contact import HERTZ
 from ..solitary import PARTICLE_TO_CONTACT
 
 __all__ = ["WaveRelations", "wave_relations", "prefactor_value"]
@@ -48,9 +66,11 @@ class WaveRelations:
     ----------
     symbols : dict
         Name -> Symbol: ``xi_m`` (peak strain), ``c`` (sound constant), ``K``
-        (Hertz stiffness), ``D``, ``m`` (bead mass), ``F`` (particle force),
+        (contact stiffness), ``D``, ``m`` (bead mass), ``F`` (particle force),
         ``p`` (particle / max contact force), ``rho``, ``E_r`` (reduced modulus
-        E / (1 - nu^2)), ``s`` (hump coordinate), ``V_s``.
+        E / (1 - nu^2)), ``s`` (hump coordinate), ``V_s``, ``n`` (contact exponent).
+    contact_exponent : Rational
+        ``n`` in :math:`F = K\\delta^n` (3/2), substituted for ``symbols["n"]``.
     profile, speed, peak_velocity : Expr
         :math:`\\xi = \\xi_m\\cos^4 s`, :math:`V_s`, :math:`v_m = V_s\\xi_m`.
     momentum, kinetic_energy, potential_energy, energy : Expr
@@ -63,6 +83,10 @@ class WaveRelations:
         :math:`V_{eff}(F)`.
     exponent : Rational
         :math:`d\\log V_{eff}/d\\log F` (5/6).
+    speed_exponent : Rational
+        :math:`d\\log V_s/d\\log F` (1/6).
+    amplitude_exponent : Rational
+        ``1 / exponent`` (6/5): :math:`F_t/F_i = (V_t/V_i)^{6/5}` at one bead kind.
     prefactor, prefactor_material : Expr
         :math:`A = V_{eff}/F^{5/6}` in (c, K, D, p) and in (rho, E_r, D, p).
     stiffness, sound_constant, mass : Expr
@@ -75,6 +99,7 @@ class WaveRelations:
     """
 
     symbols: dict
+    contact_exponent: sp.Expr
     profile: sp.Expr
     speed: sp.Expr
     peak_velocity: sp.Expr
@@ -88,6 +113,8 @@ class WaveRelations:
     strain: sp.Expr
     effective_velocity: sp.Expr
     exponent: sp.Expr
+    speed_exponent: sp.Expr
+    amplitude_exponent: sp.Expr
     prefactor: sp.Expr
     prefactor_material: sp.Expr
     stiffness: sp.Expr
@@ -97,53 +124,82 @@ class WaveRelations:
     seed_effective_velocity: sp.Expr
 
 
-@lru_cache(maxsize=None)
-def wave_relations() -> WaveRelations:
-    """Derive the relations (cached: the first call takes about 0.3 s).
+def _log_slope(expr, F) -> sp.Expr:
+    """d log(expr) / d log(F): the exponent of a power law in F."""
+    return sp.simplify(F * sp.diff(sp.log(expr), F))
+
+
+def wave_relations(contact_exponent=None) -> WaveRelations:
+    """Derive the relations (cached per exponent: the first call takes about 0.3 s).
+
+    Parameters
+    ----------
+    contact_exponent : number, optional
+        ``n`` of the contact law :math:`F = K\\delta^n` (> 1); default
+        ``HERTZ.exponent``.  Floats are read as the exact rational they stand for.
 
     Examples
     --------
     >>> w = wave_relations()
     >>> w.effective_velocity
     133*sqrt(5)*F**(5/6)*c/(240*D**(5/4)*K**(5/6)*p**(5/6))
+    >>> wave_relations(2).speed_exponent   # a quadratic contact: V_s grows as F^(1/4)
+    1/4
     """
+    n = HERTZ.exponent if contact_exponent is None else contact_exponent
+    return _derive(sp.nsimplify(n, rational=True))
+
+
+@lru_cache(maxsize=None)
+def _derive(n_value: sp.Rational) -> WaveRelations:
     xi, c, K, D, m, F, p = sp.symbols("xi_m c K D m F p", positive=True)
     rho, Er = sp.symbols("rho E_r", positive=True)
+    n = sp.Symbol("n", positive=True)
     s, delta = sp.Symbol("s", real=True), sp.Symbol("delta", positive=True)
-    # Nesterenko's solution as solitary.py states it: xi = xi_m cos^4(sqrt(10) x / (5 D)), s the argument.
-    profile = xi * sp.cos(s) ** 4
-    speed = 2 / sp.sqrt(5) * c * xi ** sp.Rational(1, 4)
+
+    def at_n(expr):
+        # The solution is written for any n; the hump integrals close once n is a number.
+        return expr.subs(n, n_value)
+
+    # Nesterenko's solution: xi = xi_m cos^(2/(n-1))(k x), V_s = sqrt(2/(n+1)) c xi_m^((n-1)/2), s = k x
+    # (for n = 3/2 solitary.py's cos^4(sqrt(10) x / (5 D)) and (2/sqrt5) c xi_m^(1/4)).
+    wavenumber_d = at_n(sp.sqrt(6 * (n - 1) ** 2 / (n * (n + 1))))  # k D
+    profile = xi * sp.cos(s) ** at_n(2 / (n - 1))
+    speed = at_n(sp.sqrt(2 / (n + 1)) * c * xi ** ((n - 1) / 2))
     velocity = speed * profile  # bead velocity of a wave travelling at V_s: v = V_s xi
-    per_s = 5 * D / sp.sqrt(10) / D  # beads per unit of s (dx / D)
+    per_s = 1 / wavenumber_d  # beads per unit of s (dx / D)
     hump = (s, -sp.pi / 2, sp.pi / 2)
     momentum = sp.integrate(per_s * m * velocity, hump)
     kinetic = sp.integrate(per_s * m * velocity**2 / 2, hump)
-    hertz_energy = sp.integrate(K * delta ** sp.Rational(3, 2), (delta, 0, D * profile))  # per contact
-    potential = sp.integrate(per_s * hertz_energy, hump).subs(K, c**2 * m / D ** sp.Rational(5, 2))
+    contact_energy = sp.integrate(K * delta ** n_value, (delta, 0, D * profile))  # per contact
+    potential = sp.integrate(per_s * contact_energy, hump).subs(K, c**2 * m / D ** (n_value + 1))
     energy = sp.simplify(kinetic + potential)
     peak = speed * xi
     m_eff_ratio = sp.simplify(momentum**2 / (2 * energy) / m)
     v_eff_ratio = sp.simplify(2 * energy / momentum / peak)
-    contact = K * D ** sp.Rational(3, 2) * xi ** sp.Rational(3, 2)
+    contact = K * D**n_value * xi**n_value
     (strain,) = sp.solve(sp.Eq(F, p * contact), xi)
     v_eff = sp.powsimp(sp.powdenest(v_eff_ratio * peak.subs(xi, strain), force=True), force=True)
-    exponent = sp.simplify(F * sp.diff(sp.log(v_eff), F))
+    exponent = _log_slope(v_eff, F)
+    speed_exponent = _log_slope(speed.subs(xi, strain), F)
     prefactor = sp.simplify(v_eff / F**exponent)
-    energy_exponent = sp.simplify(F * sp.diff(sp.log(m_eff_ratio * m * v_eff**2 / 2), F))
-    # One bead kind: the seed's K_ij with R_i = R_j = D/2 and (1 - nu^2)/E = 1/E_r; c^2 = K D^(5/2) / m.
+    energy_exponent = _log_slope(m_eff_ratio * m * v_eff**2 / 2, F)
+    # One bead kind: the seed's K_ij with R_i = R_j = D/2 and (1 - nu^2)/E = 1/E_r; c^2 = K D^(n+1) / m.
     R = D / 2
     stiffness = sp.Rational(4, 3) / (2 / Er) * sp.sqrt(R * R / (R + R))
     mass = rho * sp.pi * D**3 / 6
-    sound = sp.sqrt(sp.simplify(stiffness * D ** sp.Rational(5, 2) / mass))
+    sound = sp.sqrt(sp.simplify(stiffness * D ** (n_value + 1) / mass))
     prefactor_material = sp.simplify(prefactor.subs({c: sound, K: stiffness}))
     vs = sp.Symbol("V_s", positive=True)
     seed_v_eff = v_eff_ratio * (sp.sqrt(5) / 2) ** 4 * (sp.pi * rho / (2 * Er)) ** 2 * vs**5
     return WaveRelations(
         symbols={"xi_m": xi, "c": c, "K": K, "D": D, "m": m, "F": F, "p": p, "rho": rho, "E_r": Er,
-                 "s": s, "V_s": vs},
+                 "s": s, "V_s": vs, "n": n},
+        contact_exponent=n_value,
         profile=profile, speed=speed, peak_velocity=peak, momentum=momentum, kinetic_energy=kinetic,
         potential_energy=potential, energy=energy, m_eff_ratio=m_eff_ratio, v_eff_ratio=v_eff_ratio,
         contact_force=contact, strain=strain, effective_velocity=v_eff, exponent=exponent,
+        speed_exponent=speed_exponent, amplitude_exponent=1 / exponent,
         prefactor=prefactor, prefactor_material=prefactor_material, stiffness=stiffness,
         sound_constant=sound, mass=mass, energy_exponent=energy_exponent, seed_effective_velocity=seed_v_eff,
     )
