@@ -36,7 +36,8 @@ from granular_graph.symbolic import (
     wave_relations,
 )
 from granular_graph.symbolic.collisions import split_velocity_ratio
-from granular_graph.symbolic.laws import LEVELS, seed_law_forms
+from granular_graph.propagation import propagate
+from granular_graph.symbolic.laws import LEVELS, exit_word, seed_law_forms
 from granular_graph.symbolic.waves import prefactor_value
 from granular_graph.topologies import paper_network
 
@@ -369,6 +370,20 @@ def test_per_level_path_words_of_the_middle_and_side_exits():
     assert words["middle"] == {T_S: 1, T_C: sp.Rational(1, 2), T_M: sp.Rational(1, 2)}
     assert words["side"] == {T_S: 1, T_C: 1, T_M: 0}
     assert words["lateral"] == {T_S: 0, T_C: 1, T_M: -1}
+
+
+@pytest.mark.parametrize("branch_beads", [6, 16])
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6, 8])
+def test_leading_pass_on_the_paper_network_produces_the_stated_per_level_word(n, branch_beads):
+    # laws.py states the word (the seed's Eq. F(r)); the pass must find it: S = N, C = N (1/2 + r), M = N (1/2 - r).
+    res = propagate(paper_network(n, branch_beads=branch_beads))
+    assert len(res.exits) == n + 1
+    for row in res.exits:
+        word = exit_word(n, sp.Rational(round(abs(row.r) * 2 * n), 2 * n))
+        assert dict(row.path) == {"S": word[sp.Symbol("T_S")], "C": word[sp.Symbol("T_C")], "M": word[sp.Symbol("T_M")]}
+    if n % 2 == 0:  # the middle exit: N splits, N/2 corners, N/2 recombinations
+        (middle,) = [row for row in res.exits if row.r == 0.0]
+        assert dict(middle.path) == {"S": n, "C": n // 2, "M": n // 2}
 
 
 @pytest.mark.parametrize("law, seed", [("n0", "n0"), ("xi0", "xi0"), ("te_middle", "TE_middle"), ("te_side", "TE_side")])

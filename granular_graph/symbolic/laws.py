@@ -2,13 +2,26 @@ r"""Network laws of the seed's ordered network, derived from the coefficients an
 
 Contract
 --------
-:func:`network_laws` reads the path structure of the paper network from the
-per-exit forms of :func:`~granular_graph.symbolic.exits.exit_forms` (levels 2
-and 4: the middle exit's word per level, the side exit's, and the ratio of
-neighbouring exits), substitutes the derived coefficients of
+The input is the path structure of the paper network, stated here (not
+measured by running a pass): :data:`PER_LEVEL_WORD`, the seed's Eq. F(r).  Per
+level, the leading pulse that reaches the exit at normalised distance
+:math:`r \ge 0` from the middle axis goes through one split, :math:`1/2 + r`
+corners and :math:`1/2 - r` recombinations:
+
+.. math:: F(r) = F_i\left[T_S\,T_C^{1/2 + r}\,T_M^{1/2 - r}\right]^N .
+
+The seed's count behind it: each level splits every path once; along the
+middle axis the pulse recombines at every other level and passes a corner at
+the others (N = 2 gives :math:`T_S^2 T_C T_M`, and each further two levels
+repeat those four junctions); the side exit's pulse never meets an equal partner,
+so it takes a corner at every level; and moving one exit outwards (:math:`y = Nr`
+up by one) trades one recombination for one corner.  :func:`exit_word` gives the
+word of one exit; ``tests/test_symbolic.py`` checks that the leading pass produces
+exactly these words on the paper network for several N, even and odd, short and
+long branches.  :func:`network_laws` substitutes the derived coefficients of
 :func:`~granular_graph.symbolic.collisions.coefficients` and simplifies:
 
-* :math:`T_{middle} = T_S\sqrt{T_C T_M}` and :math:`T_{side} = T_S T_C` per level;
+* :math:`T_{middle} = T_S\sqrt{T_C T_M}` (r = 0) and :math:`T_{side} = T_S T_C` (r = 1/2) per level;
 * :math:`N_0 = -1/\log T_{middle}` (:math:`F_{middle} = F_i e^{-N/N_0}`) and
   :math:`\xi_0 = 1/\log(T_M/T_C)` (:math:`F(y) = F_{middle} e^{-y/\xi_0}`, y = N r);
 * :math:`T^E = T^{5/3}` (the derived energy exponent), hence
@@ -28,8 +41,10 @@ Examples
 >>> laws.te_middle
 16*cos(alpha)**4/(2*cos(alpha)**2 + 1)**3
 >>> import math
->>> round(float(laws.xi0.subs("alpha", math.radians(35))), 4)
-1.5568
+>>> round(float(laws.xi0.subs("alpha", math.radians(35))), 4), round(float(laws.n0.subs("alpha", math.radians(35))), 4)
+(1.5568, 2.8815)
+>>> exit_word(3, sp.Rational(1, 6))   # N = 3, the exit next to the middle axis
+{T_S: 3, T_C: 2, T_M: 1}
 """
 
 from __future__ import annotations
@@ -45,10 +60,31 @@ from .collisions import coefficients
 from .symbols import ALPHA, T_C, T_M, T_S
 from .waves import wave_relations
 
-__all__ = ["NetworkLaws", "network_laws", "seed_law_forms", "static_forces", "LEVELS", "EXIT_INDEX"]
+__all__ = ["NetworkLaws", "network_laws", "seed_law_forms", "static_forces", "exit_word", "PER_LEVEL_WORD",
+           "LEVELS", "EXIT_INDEX", "RADIUS"]
 
 LEVELS = sp.Symbol("N", positive=True, integer=True)
 EXIT_INDEX = sp.Symbol("j", nonnegative=True, integer=True)
+RADIUS = sp.Symbol("r", nonnegative=True)
+"""The exit's normalised distance to the middle axis (0 in the middle, 1/2 at the sides)."""
+
+_HALF = sp.Rational(1, 2)
+PER_LEVEL_WORD = {T_S: sp.Integer(1), T_C: _HALF + RADIUS, T_M: _HALF - RADIUS}
+"""Coefficient symbol -> how often the leading pulse to the exit at ``RADIUS`` meets it per level (seed Eq. F(r))."""
+
+
+def exit_word(levels, r) -> dict:
+    """How often the leading pulse to the exit at ``r`` (>= 0) of the level-``levels`` paper network meets each junction.
+
+    ``levels`` times :data:`PER_LEVEL_WORD` at ``r``.
+
+    Examples
+    --------
+    >>> exit_word(4, 0)
+    {T_S: 4, T_C: 2, T_M: 2}
+    """
+    r = sp.nsimplify(r, rational=True)
+    return {s: sp.nsimplify(levels * e.subs(RADIUS, r)) for s, e in PER_LEVEL_WORD.items()}
 
 
 @dataclass(frozen=True)
@@ -58,8 +94,8 @@ class NetworkLaws:
     Attributes
     ----------
     per_level : dict
-        ``"middle"`` / ``"side"`` -> {coefficient symbol: exponent per level}, read
-        off the per-exit forms; ``"lateral"``: the factor per unit of y = N r.
+        ``"middle"`` / ``"side"`` -> {coefficient symbol: exponent per level},
+        :data:`PER_LEVEL_WORD` at r = 0 and r = 1/2; ``"lateral"``: the factor per unit of y = N r.
     t_middle, t_side : Expr
         Amplitude transmitted per level to the middle and side exits.
     n0, xi0 : Expr
@@ -127,37 +163,21 @@ def static_forces(G: nx.DiGraph) -> dict:
     return {e: sp.Rational(f.numerator, f.denominator) for e, f in load.items()}
 
 
-def _exponents(monomial) -> dict:
-    powers = monomial.as_powers_dict()
-    return {s: sp.Integer(powers.get(s, 0)) for s in (T_S, T_C, T_M)}
-
-
 @lru_cache(maxsize=None)
 def network_laws() -> NetworkLaws:
-    """Derive the laws (cached).
+    """Derive the laws from :data:`PER_LEVEL_WORD` (cached).
 
     Examples
     --------
     >>> network_laws().per_level["middle"]
     {T_S: 1, T_C: 1/2, T_M: 1/2}
     """
-    from ..topologies import paper_network
-    from .exits import exit_forms
-
-    words = {}
-    for n in (2, 4):
-        forms = exit_forms(paper_network(n, alpha_deg=35.0), validity=False)
-        by_r = {f.r: _exponents(f.monomial) for f in forms.exits}
-        words[n] = by_r
-    # Per level: the level-4 word is twice the level-2 word (checked), so divide by N.
-    per_level = {}
-    for name, r in (("middle", 0.0), ("side", 0.5)):
-        w2, w4 = words[2][r], words[4][r]
-        if any(w4[s] != 2 * w2[s] for s in w2):  # pragma: no cover - the paper network is periodic
-            raise RuntimeError(f"the {name} exit's word is not periodic in N: {w2} vs {w4}")
-        per_level[name] = {s: e / 2 for s, e in w2.items()}
-    # Neighbouring exits at level 2 are one unit of y = N r apart.
-    per_level["lateral"] = {s: words[2][0.5][s] - words[2][0.0][s] for s in (T_S, T_C, T_M)}
+    per_level = {
+        "middle": {s: e.subs(RADIUS, 0) for s, e in PER_LEVEL_WORD.items()},
+        "side": {s: e.subs(RADIUS, _HALF) for s, e in PER_LEVEL_WORD.items()},
+        # One unit of y = N r outwards: the derivative of the exit's word N * PER_LEVEL_WORD in y.
+        "lateral": {s: sp.diff(e, RADIUS) for s, e in PER_LEVEL_WORD.items()},
+    }
     coef = coefficients()
     subs = {T_S: coef["T_S"], T_C: coef["T_C"], T_M: coef["T_M"]}
     c = sp.Symbol("c", positive=True)  # cos(alpha) > 0 for bends below 90 degrees

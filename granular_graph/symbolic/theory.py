@@ -25,7 +25,7 @@ import sympy as sp
 
 from ..solitary import M_EFF_RATIO, PARTICLE_TO_CONTACT, V_EFF_RATIO
 from . import collisions as col
-from .laws import EXIT_INDEX, LEVELS, network_laws, seed_law_forms
+from .laws import EXIT_INDEX, LEVELS, PER_LEVEL_WORD, network_laws, seed_law_forms
 from .symbols import ALPHA
 from .waves import wave_relations
 
@@ -253,8 +253,13 @@ def _laws() -> list:
     seed = seed_law_forms()
     out = ["## 4. Network laws of the paper network", ""]
     words = {k: " ".join(f"{_tex(s)}^{{{_tex(e)}}}" for s, e in v.items()) for k, v in laws.per_level.items()}
+    word = " ".join(f"{_tex(s)}^{{{_tex(e)}}}" for s, e in PER_LEVEL_WORD.items())
     out.append(
-        "Read off the per-exit forms of the paper network at levels 2 and 4 (section 5): per level, the "
+        f"The path structure is the seed's Eq. F(r), stated in `symbolic/laws.py`: per level, the leading pulse "
+        f"to the exit at distance $r \\ge 0$ from the middle axis gets ${word}$ (one split per level; along the "
+        "middle axis a recombination every other level and a corner at the others; one exit outwards trades a "
+        "recombination for a corner). `tests/test_symbolic.py` checks that the leading pass produces exactly "
+        "these words on the paper network (the per-exit forms of section 5 show them too). Per level, the "
         f"middle exit's pulse gets ${words['middle']}$, the side exit's ${words['side']}$, and one unit of "
         f"$y = N r$ towards the side multiplies the amplitude by ${words['lateral']}$. Substituting the derived "
         "coefficients:"
