@@ -6,7 +6,10 @@ Contract
 reads, from its recorded merge decisions (``Propagation.merges``), the path
 structure of every exit's leading pulse: which splits, corners and merges it
 went through and, at each merge, whether it recombined (and with which chains)
-or passed as a corner.  From that it builds, per exit:
+or passed as a corner.  It walks the compiled records of
+:func:`~granular_graph.compile.compile_scene` in topological order and reads each
+junction's bends from its record (``FanOut.bends``, ``Merge.bends``).  From that
+it builds, per exit:
 
 * ``monomial``: the incident amplitude times a monomial in coefficient symbols
   -- ``T_S``, ``T_C``, ``T_M`` for the seed's junctions, ``T_1``, ``T_2``, ... for
@@ -232,14 +235,15 @@ class _Builder:
             return self._symbol(key, "T_C" + self.suffix(a), lambda: corner_coefficient(a))
         return self._symbol(key, None, lambda: corner_coefficient(a, incoming=b_in, outgoing=b_out))
 
-    def split(self, n, e_in, branches):
-        angles = [self.angle(self.scene.bends[n][e]) for e in branches]
+    def split(self, rec, e_in, branches):
+        """Coefficient symbols of fan-out ``rec``'s branches (chains ``branches``, in ``rec.chains_out`` order)."""
+        angles = [self.angle(b) for b in rec.bends]
         kinds = [self.bead(e) for e in branches]
         k_in, b_in = self.bead(e_in)
         one_kind = all(k == k_in for k, _ in kinds)
         key = ("S", tuple(angles), k_in, tuple(k for k, _ in kinds))
         if one_kind and len(angles) == 2 and angles[0] == -angles[1] and angles[0] != 0:
-            a = self.magnitude(self.scene.bends[n][branches[0]])
+            a = self.magnitude(rec.bends[0])
             sym = self._symbol(key, "T_S" + self.suffix(a), lambda: split_coefficients([a, -a])[0])
             return [sym, sym]
         if key not in self._keys:
@@ -248,8 +252,9 @@ class _Builder:
             self._keys[key] = [self._symbol(key + (j,), None, lambda d=d: d) for j, d in enumerate(defs)]
         return self._keys[key]
 
-    def merge(self, n, chains, e_out):
-        angles = [self.magnitude(self.scene.bends[n][e]) for e in chains]
+    def merge(self, bends, chains, e_out):
+        """Coefficient symbol of ``chains`` (at signed ``bends``) recombining into ``e_out``."""
+        angles = [self.magnitude(b) for b in bends]
         kinds = [self.bead(e) for e in chains]
         k_out, b_out = self.bead(e_out)
         one_kind = all(k == k_out for k, _ in kinds)
@@ -276,14 +281,15 @@ class _Builder:
                     t = self.corner(rec.bends[0], e_in, outs[0])
                     chain[outs[0]] = chain[e_in] + (Counter({t: 1}) if t is not None else Counter())
                 else:
-                    for e, t in zip(outs, self.split(rec.node, e_in, outs)):
+                    for e, t in zip(outs, self.split(rec, e_in, outs)):
                         chain[e] = chain[e_in] + Counter({t: 1})
             elif isinstance(rec, Merge):
                 parts, e_out = merges[rec.node], E[rec.chain_out]
+                bend_of = {E[i]: b for i, b in zip(rec.chains_in, rec.bends)}  # the record's bends, by chain
                 if len(parts) == 1:
-                    t = self.corner(self.scene.bends[rec.node][parts[0]], parts[0], e_out)
+                    t = self.corner(bend_of[parts[0]], parts[0], e_out)
                 else:
-                    t = self.merge(rec.node, parts, e_out)
+                    t = self.merge([bend_of[e] for e in parts], parts, e_out)
                 chain[e_out] = chain[parts[0]] + (Counter({t: 1}) if t is not None else Counter())
         return chain
 
