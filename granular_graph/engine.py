@@ -51,11 +51,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compile import CompiledScene, Exit, FanOut, Merge, Source
+from .compile import CompiledScene, FanOut, Merge, Source
 from .contact import HERTZ
 
 __all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "Pulses", "arrival", "before", "merge_pulses",
-           "first_out", "leading_pass", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
+           "first_out", "leading_pass", "trailing_pass", "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
 
 SPEED = HERTZ.speed_exponent
 """The solitary-wave speed grows as F**SPEED (1/6 for Hertz)."""
@@ -271,8 +271,9 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
             continue  # every element's pulse went out in an earlier group
         live = ops.not_(skip)
         ta, lfa, ka = T[q], LF[q], CH[q]
+        alone = (live, lfa + FB[q], ta, W[q] + WORD_C, (1 << ka, [order[q]]) if ops.scalar else 1 << ka)
         if q + 1 == n:  # the last pulse can only pass alone
-            out.append((live, lfa + FB[q], ta, W[q] + WORD_C, (1 << ka, [order[q]]) if ops.scalar else 1 << ka))
+            out.append(alone)
             continue
         window = merge_window * ops.exp(DUR[q] - lfa * SPEED)
         mask = 1 << ka
@@ -288,6 +289,9 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
                 continue
             mask = mask | ops.where(g, 1 << kb, 0)
             group.append((r, kb, tb, g))
+        if not group:  # nothing coincides with it: it passes alone
+            out.append(alone)
+            continue
         lt, active = ops.table(table, mask)
         rec = live & (mask != (1 << ka)) & ((active >> ka & 1) == 1)
         # The recombined pulse leaves when the last of the chains taking part arrives.
@@ -401,3 +405,106 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
         else:  # Exit
             exits.append(arrive(rec.chain_in))
     return LeadingResult(chains, exits, merges)
+
+
+_TIE_LOG = 1e-12  # log amplitudes this close are a tie between coalescing trailing pulses
+
+
+@dataclass(frozen=True)
+class TrailingResult:
+    """What :func:`trailing_pass` carries.
+
+    Attributes
+    ----------
+    chains : list
+        Per chain, its pulses ``(lf, t_start, t_end, word)`` in order of arrival (the leading one first).
+    merges : dict
+        ``merge node -> chain indices`` whose pulses formed its leading outgoing pulse, first arrival first.
+    dropped : dict
+        Trailing pulses not carried: ``below_prune_rtol``, ``coalesced``, ``over_max_pulses``.
+    """
+
+    chains: list
+    merges: dict
+    dropped: dict
+
+
+def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: float = 1e-6, merge_window: float = 0.1,
+                  prune_rtol: float = 1e-3, max_pulses: int = 64) -> TrailingResult:
+    """Every chain's train of pulses (one design): the leading pass's rules, with every pulse carried.
+
+    Fan-outs pass every pulse; merges apply :func:`merge_pulses` to all the pulses of
+    their incoming chains.  Trains are bounded: two trailing pulses on one chain closer
+    than ``merge_window`` pulse durations cannot be told apart and only the larger is
+    kept (the earlier if they agree to round-off; the leading pulse is never coalesced,
+    so it is the leading pass's pulse); pulses below ``prune_rtol`` times the chain's
+    largest are dropped; at most ``max_pulses`` per chain are kept (the leading one and
+    the largest others).  Parameters as :func:`leading_pass`.
+    """
+    log_prune = math.log(prune_rtol) if prune_rtol > 0 else -math.inf
+    log_travel, log_duration = scene.log_travel, scene.log_duration
+    departing: list = [None] * len(scene.edges)  # per chain: [(logF, t_start, word)] by time
+    carried: list = [None] * len(scene.edges)
+    dropped = {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0}
+    merges: dict = {}
+
+    def arrive(i):
+        out = [(lf, t0, arrival(t0, lf, log_travel[i]), w) for lf, t0, w in departing[i]]
+        carried[i] = out
+        return out
+
+    def depart(i, pulses):
+        # A total order (time, then size, then path) so that mirror-image chains,
+        # which carry identical pulses in another input order, stay identical.
+        pulses.sort(key=lambda p: (p[1], -p[0], p[2]))
+        if len(pulses) == 1:
+            departing[i] = pulses
+            return
+        kept = [pulses[0]]
+        for p in pulses[1:]:
+            q = kept[-1]
+            # The leading pulse is never coalesced, so it is the leading pass's pulse.
+            if len(kept) > 1 and p[1] - q[1] <= merge_window * math.exp(log_duration[i]
+                                                                        - max(p[0], q[0]) * SPEED):
+                dropped["coalesced"] += 1
+                # Equal pulses reached by different paths differ by round-off; keeping the earlier
+                # one unless the later is larger beyond it makes the choice scale-invariant.
+                if p[0] > q[0] + _TIE_LOG:
+                    kept[-1] = p
+            else:
+                kept.append(p)
+        floor = max(p[0] for p in kept) + log_prune
+        pulses = [p for p in kept if p[0] >= floor]
+        dropped["below_prune_rtol"] += len(kept) - len(pulses)
+        if len(pulses) > max_pulses:
+            dropped["over_max_pulses"] += len(pulses) - max_pulses
+            rest = sorted(pulses[1:], key=lambda p: (-p[0], p[1], p[2]))[: max_pulses - 1]
+            pulses = [pulses[0]] + sorted(rest, key=lambda p: (p[1], -p[0], p[2]))
+        departing[i] = pulses
+
+    k_src = 0
+    for rec in scene.records:
+        if isinstance(rec, FanOut):
+            arrived = arrive(rec.chain_in)
+            bump = WORD_C if rec.word_index else WORD_S
+            for o, lt in zip(rec.chains_out, rec.log_coefficients):
+                depart(o, [(lf + lt, t1, w + bump) for lf, _, t1, w in arrived])
+        elif isinstance(rec, Merge):
+            p = Pulses([], [], [], [])
+            for q, i in enumerate(rec.chains_in):
+                for lf, _, t1, w in arrive(i):
+                    p.t.append(t1)
+                    p.lf.append(lf)
+                    p.w.append(w)
+                    p.chain.append(q)
+            outs = merge_pulses(p, [log_duration[i] for i in rec.chains_in], list(rec.log_fallback),
+                                       rec.table, amplitude_rtol, merge_window)
+            _, who = first_out(outs)[3]
+            merges[rec.node] = tuple(rec.chains_in[p.chain[r]] for r in who)
+            depart(rec.chain_out, [(lf, t, w) for valid, lf, t, w, _ in outs if valid])
+        elif isinstance(rec, Source):
+            departing[rec.chain_out] = [(log_incident[k_src], t0[k_src], 0)]
+            k_src += 1
+        else:
+            arrive(rec.chain_in)
+    return TrailingResult(carried, merges, dropped)

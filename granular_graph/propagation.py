@@ -66,7 +66,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 
 from . import engine
-from .compile import CompiledScene, FanOut, Merge, Source, compile_scene
+from .compile import CompiledScene, Merge, compile_scene
 from .errors import GranularGraphError
 from .excitation import DEFAULT_STRIKER_VELOCITY, resolve_source
 from .network import check_excitation
@@ -74,7 +74,6 @@ from .network import check_excitation
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY"]
 
 _FIELD = engine.WORD_C - 1  # one count of a packed path word (engine.unpack_word, inlined in the hot loop)
-_TIE_LOG = 1e-12  # log amplitudes this close are a tie between coalescing trailing pulses
 
 
 @dataclass(frozen=True)
@@ -209,7 +208,8 @@ def propagate(
     striker_velocity : float, optional
         Striker velocity (m/s) at every source, converted with
         :func:`~granular_graph.solitary.striker_amplitude`.  Without either, each
-        source's ``amplitude`` / ``striker_velocity`` is used, else 0.44 m/s.
+        source's ``amplitude`` / ``striker_velocity`` is used, else the default striker
+        (:func:`~granular_graph.excitation.resolve_excitation`).
     leading_only : bool
         Carry only the leading pulse of every chain (default), or trailing trains too.
     amplitude_rtol : float
@@ -235,7 +235,6 @@ def propagate(
             raise GranularGraphError(f"propagate: {name} must be a finite number >= 0, got {value!r}")
     if isinstance(max_pulses, bool) or not isinstance(max_pulses, int) or max_pulses < 1:
         raise GranularGraphError(f"propagate: max_pulses must be an integer >= 1, got {max_pulses!r}")
-    log_prune = math.log(prune_rtol) if prune_rtol > 0 else -math.inf
     incident = {}
     for src in scene.sources:
         exc = resolve_source(src.bead, src.amplitude, src.striker_velocity, src.time,
@@ -253,7 +252,11 @@ def propagate(
                   for rec in scene.records_of(Merge)}
         return _result(scene, carried, incident, True, {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0},
                        settings, merges)
-    return _trailing(scene, incident, amplitude_rtol, merge_window, log_prune, max_pulses, settings)
+    res = engine.trailing_pass(scene, [math.log(a) for a, _ in incident.values()], [t for _, t in incident.values()],
+                               amplitude_rtol=amplitude_rtol, merge_window=merge_window, prune_rtol=prune_rtol,
+                               max_pulses=max_pulses)
+    merges = {n: tuple(scene.edges[i] for i in chains) for n, chains in res.merges.items()}
+    return _result(scene, res.chains, incident, False, res.dropped, settings, merges)
 
 
 def _result(scene, carried, incident, leading_only, dropped, settings, merges) -> Propagation:
@@ -275,75 +278,3 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges) -
         settings=settings,
         merges=merges,
     )
-
-
-def _trailing(scene, incident, amplitude_rtol, merge_window, log_prune, max_pulses, settings) -> Propagation:
-    """The pass with trailing trains: every chain carries a train of pulses, merged by the engine's rule."""
-    log_travel, log_duration = scene.log_travel, scene.log_duration
-    departing: list = [None] * len(scene.edges)  # per chain: [(logF, t_start, word)] by time
-    carried: list = [None] * len(scene.edges)
-    dropped = {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0}
-    merges: dict = {}
-
-    def arrive(i):
-        out = [(lf, t0, engine.arrival(t0, lf, log_travel[i]), w) for lf, t0, w in departing[i]]
-        carried[i] = out
-        return out
-
-    def depart(i, pulses):
-        # A total order (time, then size, then path) so that mirror-image chains,
-        # which carry identical pulses in another input order, stay identical.
-        pulses.sort(key=lambda p: (p[1], -p[0], p[2]))
-        if len(pulses) == 1:
-            departing[i] = pulses
-            return
-        kept = [pulses[0]]
-        for p in pulses[1:]:
-            q = kept[-1]
-            # The leading pulse is never coalesced, so it is the leading pass's pulse.
-            if len(kept) > 1 and p[1] - q[1] <= merge_window * math.exp(log_duration[i]
-                                                                        - max(p[0], q[0]) * engine.SPEED):
-                dropped["coalesced"] += 1
-                # Equal pulses reached by different paths differ by round-off; keeping the earlier
-                # one unless the later is larger beyond it makes the choice scale-invariant.
-                if p[0] > q[0] + _TIE_LOG:
-                    kept[-1] = p
-            else:
-                kept.append(p)
-        floor = max(p[0] for p in kept) + log_prune
-        pulses = [p for p in kept if p[0] >= floor]
-        dropped["below_prune_rtol"] += len(kept) - len(pulses)
-        if len(pulses) > max_pulses:
-            dropped["over_max_pulses"] += len(pulses) - max_pulses
-            rest = sorted(pulses[1:], key=lambda p: (-p[0], p[1], p[2]))[: max_pulses - 1]
-            pulses = [pulses[0]] + sorted(rest, key=lambda p: (p[1], -p[0], p[2]))
-        departing[i] = pulses
-
-    k_src = 0
-    sources = list(incident.values())
-    for rec in scene.records:
-        if isinstance(rec, FanOut):
-            arrived = arrive(rec.chain_in)
-            bump = engine.WORD_C if rec.word_index else engine.WORD_S
-            for o, lt in zip(rec.chains_out, rec.log_coefficients):
-                depart(o, [(lf + lt, t1, w + bump) for lf, _, t1, w in arrived])
-        elif isinstance(rec, Merge):
-            p = engine.Pulses([], [], [], [])
-            for q, i in enumerate(rec.chains_in):
-                for lf, _, t1, w in arrive(i):
-                    p.t.append(t1)
-                    p.lf.append(lf)
-                    p.w.append(w)
-                    p.chain.append(q)
-            outs = engine.merge_pulses(p, [log_duration[i] for i in rec.chains_in], list(rec.log_fallback),
-                                       rec.table, amplitude_rtol, merge_window)
-            _, who = engine.first_out(outs)[3]
-            merges[rec.node] = tuple(scene.edges[rec.chains_in[p.chain[r]]] for r in who)
-            depart(rec.chain_out, [(lf, t, w) for valid, lf, t, w, _ in outs if valid])
-        elif isinstance(rec, Source):
-            a, t0 = sources[k_src]
-            departing[rec.chain_out] = [(math.log(a), t0, 0)]
-            k_src += 1
-        else:
-            arrive(rec.chain_in)
-    return _result(scene, carried, incident, False, dropped, settings, merges)
