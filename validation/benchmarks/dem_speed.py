@@ -7,7 +7,8 @@ Run:  python validation/benchmarks/dem_speed.py [--full]
   (``safety=150`` steps per contact); the amplitude is compared with the
   independent scipy reference of the same chain, 49.372894 N.
 * A 10,000-bead chain with every bead awake (the worst case: no sleeping beads
-  to skip), 20,000 steps; with ``--full`` also the 10,000-bead traverse.
+  to skip), 20,000 steps, driven through the public ``granular_graph.dem.Stepper``;
+  with ``--full`` also the 10,000-bead traverse.
 * The seed's long-branch network, N = 6, 3d, at the default time step.
 * First-call time (numba compilation + run) in a fresh process with an empty
   numba cache, and again with the cache filled.
