@@ -87,6 +87,9 @@ __all__ = [
     "check_excitation",
     "Layout",
     "validated_layout",
+    "check_overlaps",
+    "describe_bead",
+    "OVERLAP_RTOL",
 ]
 
 @dataclass(frozen=True)
@@ -431,6 +434,87 @@ def _topological_order(L: Layout) -> list | None:
     return order if len(order) == len(L.order) else None
 
 
+OVERLAP_RTOL = 1e-9
+"""Beads closer than ``(R_i + R_j)(1 - OVERLAP_RTOL)`` overlap: a scene starts with none (validate and the DEM)."""
+
+
+def describe_bead(label) -> str:
+    """A bead's name in messages, from its label ``("node", n)``, ``("chain", (u, v), k)`` or another part's.
+
+    Examples
+    --------
+    >>> describe_bead(("chain", ("a", "b"), 2)), describe_bead(("node", "s"))
+    ("bead 3 of chain 'a' -> 'b'", "junction bead 's'")
+    """
+    if label[0] == "node":
+        return f"junction bead {label[1]!r}"
+    if label[0] == "chain":
+        (u, v), k = label[1], label[2]
+        return f"bead {k + 1} of chain {u!r} -> {v!r}"
+    return f"{label[0]} bead {label[2] + 1 if len(label) > 2 else ''} of {label[1]!r}".replace("  ", " ")
+
+
+def check_overlaps(pos, radius, labels, pairs=None) -> None:
+    """Raise :class:`GeometryError` naming the first two beads that overlap.
+
+    Parameters
+    ----------
+    pos : ndarray, shape (n, 2)
+        Bead centres (m).
+    radius : ndarray, shape (n,)
+    labels : sequence
+        Per bead, a label for :func:`describe_bead`.
+    pairs : ndarray of shape (m, 2), optional
+        The candidate pairs; default every pair closer than twice the largest radius.
+    """
+    import numpy as np
+
+    pos, radius = np.asarray(pos, dtype=float), np.asarray(radius, dtype=float)
+    if pairs is None:
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(pos).query_pairs(2.0 * radius.max(), output_type="ndarray")
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    if not len(pairs):
+        return
+    i, j = pairs[:, 0], pairs[:, 1]
+    reach = radius[i] + radius[j]
+    dist = np.hypot(*(pos[j, :2] - pos[i, :2]).T) if pos.shape[1] == 2 else np.linalg.norm(pos[j] - pos[i], axis=1)
+    bad = np.nonzero(dist < reach * (1.0 - OVERLAP_RTOL))[0]
+    if len(bad):
+        c = bad[np.lexsort((j[bad], i[bad]))[0]]  # the first pair in bead order: the same message every run
+        raise GeometryError(
+            f"{describe_bead(labels[i[c]])} and {describe_bead(labels[j[c]])} overlap by "
+            f"{reach[c] - dist[c]:.3g} m at the start; move the chains apart (beads must start with zero overlap)"
+        )
+
+
+def _check_no_overlaps(L: Layout) -> None:
+    """Every bead of the scene -- junction beads and chain beads -- against every other."""
+    import numpy as np
+
+    edges = list(L.n_beads)
+    count = np.array([L.n_beads[e] for e in edges], dtype=np.int64)
+    start = np.array([L.pos[u] for u, _ in edges], dtype=float).reshape(-1, 2)
+    vec = np.array([L.vector(*e) for e in edges], dtype=float).reshape(-1, 2)
+    d = np.array([L.edge_bead[e].diameter for e in edges])
+    ru = np.array([L.node_bead[u].radius for u, _ in edges])
+    # bead k of chain u -> v sits R_u + (k + 1/2) D from u's centre (Layout.chain_beads)
+    edge = np.repeat(np.arange(len(edges)), count)
+    k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    frac = (ru[edge] + (k + 0.5) * d[edge]) / np.hypot(vec[edge, 0], vec[edge, 1])
+    chain_pos = start[edge] + frac[:, None] * vec[edge]
+    pos = np.concatenate([np.array([L.pos[n] for n in L.order], dtype=float).reshape(-1, 2), chain_pos])
+    radius = np.concatenate([[L.node_bead[n].radius for n in L.order], 0.5 * d[edge]])
+    nodes = len(L.order)
+
+    class _Labels:  # built only for the message
+        def __getitem__(self, q):
+            return ("node", L.order[q]) if q < nodes else ("chain", edges[edge[q - nodes]], int(k[q - nodes]))
+
+    check_overlaps(pos, radius, _Labels())
+
+
 def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
     """Validate ``G`` (see :func:`validate`) and return its :class:`Layout`.
 
@@ -517,6 +601,7 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
         angles[n] = L.junction_angles(n)
         _check_bends(L, n, L.kind[n], angles[n])
         _check_clearance(L, n)
+    _check_no_overlaps(L)
     L.topo = topo
     L.angles = angles
     return L

@@ -185,3 +185,71 @@ def test_junction_angles_follow_from_positions():
 def test_wall_material_beads_validate_too():
     G = chain(3, bead=Bead(VEROCLEAR, 0.01))
     assert validate(G) is G
+
+
+def _crossing_chains():
+    """Two straight chains (each a source and an exit) whose middle beads sit on one point."""
+    D = 0.0095
+    G = nx.DiGraph()
+    G.add_node("s1", kind="source", pos=(0.0, 0.0))
+    G.add_node("e1", kind="exit", pos=(10 * D, 0.0))
+    G.add_edge("s1", "e1", n_beads=9)
+    G.add_node("s2", kind="source", pos=(5 * D, -5 * D))
+    G.add_node("e2", kind="exit", pos=(5 * D, 5 * D))
+    G.add_edge("s2", "e2", n_beads=9)
+    return G
+
+
+def test_chains_crossing_through_one_bead_position_are_refused_naming_both_beads():
+    # bead k of a chain sits (k + 1) D from its source: the 5th beads of both chains are at (5D, 0)
+    with pytest.raises(GeometryError, match=r"bead 5 of chain 's1' -> 'e1' and bead 5 of chain 's2' -> 'e2' "
+                                            r"overlap by 0\.0095 m"):
+        validate(_crossing_chains())
+
+
+def test_two_junction_beads_at_one_point_are_refused():
+    D = 0.0095
+    G = nx.DiGraph()
+    G.add_node("s1", kind="source", pos=(0.0, 0.0))
+    G.add_node("e1", kind="exit", pos=(3 * D, 0.0))
+    G.add_edge("s1", "e1", n_beads=2)
+    G.add_node("s2", kind="source", pos=(3 * D, -3 * D))
+    G.add_node("e2", kind="exit", pos=(3 * D, 0.0))  # on top of e1
+    G.add_edge("s2", "e2", n_beads=2)
+    with pytest.raises(GeometryError, match=r"junction bead 'e1' and junction bead 'e2' overlap"):
+        validate(G)
+
+
+def test_validate_and_the_dem_refuse_an_overlap_with_one_message():
+    from granular_graph.dem.geometry import build_model
+
+    with pytest.raises(GeometryError) as by_validate:
+        validate(_crossing_chains())
+    from granular_graph import network
+
+    # the DEM compiler's own check on the same beads (validate skipped to reach it)
+    G = _crossing_chains()
+    real = network.validated_layout
+    try:
+        network.validated_layout = lambda G, **kw: _layout_without_overlap_check(G, real)
+        import granular_graph.dem.geometry as geo
+
+        saved = geo.validated_layout
+        geo.validated_layout = network.validated_layout
+        with pytest.raises(GeometryError) as by_dem:
+            build_model(G)
+    finally:
+        network.validated_layout = real
+        geo.validated_layout = saved
+    assert str(by_dem.value) == str(by_validate.value)
+
+
+def _layout_without_overlap_check(G, real):
+    from granular_graph import network
+
+    check = network._check_no_overlaps
+    network._check_no_overlaps = lambda L: None
+    try:
+        return real(G)
+    finally:
+        network._check_no_overlaps = check
