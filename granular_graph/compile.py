@@ -341,7 +341,8 @@ def with_bends(scene: CompiledScene, bends: dict) -> CompiledScene:
     >>> s.from_positions, round(math.exp(s.records[1].log_coefficients[0]), 6)
     (False, 0.657224)
     """
-    c = _Compiler(scene.graph, validated_layout(scene.graph), override=bends)
+    L = scene.__dict__.get("_layout") or validated_layout(scene.graph)
+    c = _Compiler(scene.graph, L, override=bends)
     return replace(c.scene(), from_positions=False)
 
 
@@ -375,7 +376,7 @@ class _Compiler:
         widths = [math.log(pulse_width(b)) for b in self.kinds]
         role = {"source": self.source, "fan_out": self.fan_out, "merge": self.merge, "exit": self.exit}
         records = tuple(role[NODE_KINDS[L.kind[n]].role](n) for n in L.topo)
-        return CompiledScene(
+        scene = CompiledScene(
             graph=self.G,
             edges=self.edges,
             log_length=tuple(math.log(L.length(*e)) for e in self.edges),
@@ -383,6 +384,8 @@ class _Compiler:
             log_width=tuple(widths[k] for k in self.edge_kind),
             records=records,
         )
+        scene.__dict__["_layout"] = L  # the validated layout, for with_bends (not part of the scene's value)
+        return scene
 
     # -- bends -------------------------------------------------------------------------------------
     def canonical(self, x: float) -> float:
