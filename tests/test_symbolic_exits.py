@@ -12,9 +12,8 @@ from granular_graph.materials import DEFAULT_BEAD, Bead, Material
 from granular_graph.network import validate
 from granular_graph.propagation import propagate
 from granular_graph.symbolic import ALPHA, F_I, T_C, T_M, T_S, exit_forms, to_numeric
-from granular_graph.topologies import paper_network, y_merge, y_split
+from granular_graph.topologies import add_chain, paper_network, y_merge, y_split
 
-D = DEFAULT_BEAD.diameter
 GLASS = Bead(Material("glass", density=2500.0, youngs_modulus=63e9, poisson_ratio=0.2), 0.006)
 
 
@@ -29,23 +28,15 @@ def race(theta_deg, beta_deg=35.0, n=10):
     """Two equal sources meet at a merge: one pulse went through a split (T_S(theta)), one through a
     corner (T_C(theta)) of equal chains, so the larger arrives first -- and which is larger flips at 45 deg."""
     th, be = math.radians(theta_deg), math.radians(beta_deg)
-    L = (n + 1) * D
     G = nx.DiGraph(bead=DEFAULT_BEAD)
     G.add_node("M", kind="merge", pos=(0.0, 0.0))
-    G.add_node("exit", kind="exit", pos=(L, 0.0))
-    G.add_edge("M", "exit", n_beads=n)
-    P, C = (-L * math.cos(be), L * math.sin(be)), (-L * math.cos(be), -L * math.sin(be))
-    G.add_node("P", kind="split", pos=P)
-    G.add_node("C", kind="corner", pos=C)
-    G.add_edge("P", "M", n_beads=n)
-    G.add_edge("C", "M", n_beads=n)
+    add_chain(G, "M", 0.0, n, "exit", node="exit")
+    add_chain(G, "M", math.pi - be, n, "split", node="P", incoming=True)
+    add_chain(G, "M", math.pi + be, n, "corner", node="C", incoming=True)
     d1, d2, d3 = th - be, be - th, 2 * th - be  # into P, into C, P's other branch
-    G.add_node("s1", kind="source", pos=(P[0] - L * math.cos(d1), P[1] - L * math.sin(d1)), amplitude=20.0)
-    G.add_node("s2", kind="source", pos=(C[0] - L * math.cos(d2), C[1] - L * math.sin(d2)), amplitude=20.0)
-    G.add_node("side", kind="exit", pos=(P[0] + L * math.cos(d3), P[1] + L * math.sin(d3)))
-    G.add_edge("s1", "P", n_beads=n)
-    G.add_edge("s2", "C", n_beads=n)
-    G.add_edge("P", "side", n_beads=n)
+    add_chain(G, "P", d1 + math.pi, n, "source", node="s1", incoming=True, attrs={"amplitude": 20.0})
+    add_chain(G, "C", d2 + math.pi, n, "source", node="s2", incoming=True, attrs={"amplitude": 20.0})
+    add_chain(G, "P", d3, n, "exit", node="side")
     return validate(G)
 
 
@@ -108,9 +99,8 @@ def test_at_exactly_45_degrees_the_equal_pulses_recombine_and_only_there():
 
 def test_asymmetric_split_forms_use_general_coefficients_in_two_angle_symbols():
     G = y_split(35.0)
-    x, y = G.nodes["split"]["pos"]
-    a = math.radians(50.0)
-    G.nodes["exit.upper"]["pos"] = (x + 11 * D * math.cos(a), y + 11 * D * math.sin(a))
+    G.remove_node("exit.upper")
+    add_chain(G, "split", math.radians(50.0), 10, "exit", node="exit.upper")
     forms = exit_forms(G)
     alpha_1, alpha_2 = sp.symbols("alpha_1 alpha_2")
     assert set(forms.angles) == {alpha_1, alpha_2}
@@ -126,12 +116,9 @@ def test_asymmetric_split_forms_use_general_coefficients_in_two_angle_symbols():
 def test_mixed_bead_corner_form_carries_bead_symbols_with_their_values():
     a = math.radians(40.0)
     G = nx.DiGraph(bead=DEFAULT_BEAD)
-    G.add_node("s", kind="source", pos=(-11 * D, 0.0))
-    G.add_node("c", kind="corner", pos=(0.0, 0.0))
-    length = D + 10 * GLASS.diameter
-    G.add_node("e", kind="exit", pos=(length * math.cos(a), length * math.sin(a)))
-    G.add_edge("s", "c", n_beads=10)
-    G.add_edge("c", "e", n_beads=10, bead=GLASS)
+    G.add_node("s", kind="source", pos=(0.0, 0.0))
+    add_chain(G, "s", 0.0, 10, "corner", node="c")
+    add_chain(G, "c", a, 10, "exit", node="e", bead=GLASS)
     forms = exit_forms(G)
     m0, m1, A0, A1 = sp.symbols("m_0 m_1 A_0 A_1")
     assert forms.materials[m1] == pytest.approx(GLASS.mass) and forms.materials[A0] == pytest.approx(
@@ -158,13 +145,10 @@ def test_forms_print_as_strings_that_sympify_back():
 
 def test_a_symmetric_three_way_split_gives_mirror_exits_one_coefficient_and_the_pass_numbers():
     G = nx.DiGraph(bead=DEFAULT_BEAD)
-    G.add_node("s", kind="source", pos=(-11 * D, 0.0))
     G.add_node("j", kind="split", pos=(0.0, 0.0))
-    G.add_edge("s", "j", n_beads=10)
+    add_chain(G, "j", math.pi, 10, "source", node="s", incoming=True)
     for name, deg in (("up", 60.0), ("mid", 0.0), ("down", -60.0)):
-        a = math.radians(deg)
-        G.add_node(name, kind="exit", pos=(11 * D * math.cos(a), 11 * D * math.sin(a)))
-        G.add_edge("j", name, n_beads=10)
+        add_chain(G, "j", math.radians(deg), 10, "exit", node=name)
     forms = exit_forms(validate(G))
     assert forms.exit("up").monomial == forms.exit("down").monomial != forms.exit("mid").monomial
     c = sp.cos(ALPHA)

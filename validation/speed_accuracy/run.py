@@ -48,7 +48,7 @@ from granular_graph.dem import simulate
 from granular_graph.materials import DEFAULT_BEAD, Bead, Material
 from granular_graph.network import validate
 from granular_graph.propagation import propagate
-from granular_graph.topologies import corner, paper_network, y_split
+from granular_graph.topologies import add_chain, corner, paper_network, y_split
 from validation.speed_accuracy import overlap_probe
 
 LEVELS = ("closed form", "leading pass", "pass + trains", "DEM 2d verlet coarse", "DEM 3d verlet", "DEM 3d rk4 fine")
@@ -68,28 +68,21 @@ ALUMINIUM = Material("aluminium", density=2700.0, youngs_modulus=70e9, poisson_r
 
 def asymmetric_split(up_deg=50.0, down_deg=30.0, n=20) -> nx.DiGraph:
     """Source -> split with branches at +up and -down degrees (an asymmetric junction)."""
-    d = DEFAULT_BEAD.diameter
     G = nx.DiGraph(bead=DEFAULT_BEAD, name=f"asymmetric split +{up_deg}/-{down_deg}")
     G.add_node("source", kind="source", pos=(0.0, 0.0))
-    G.add_node("split", kind="split", pos=((n + 1) * d, 0.0))
-    G.add_edge("source", "split", n_beads=n)
+    add_chain(G, "source", 0.0, n, "split", node="split")
     for name, a in (("exit.upper", math.radians(up_deg)), ("exit.lower", -math.radians(down_deg))):
-        G.add_node(name, kind="exit", pos=((n + 1) * d * (1 + math.cos(a)), (n + 1) * d * math.sin(a)))
-        G.add_edge("split", name, n_beads=n)
+        add_chain(G, "split", a, n, "exit", node=name)
     return validate(G)
 
 
 def mixed_corner(bend_deg=20.0, n=20) -> nx.DiGraph:
     """A steel chain turning by ``bend_deg`` into a chain of aluminium beads of the same size."""
-    d = DEFAULT_BEAD.diameter
-    a = math.radians(bend_deg)
+    aluminium = Bead(ALUMINIUM, DEFAULT_BEAD.diameter)
     G = nx.DiGraph(bead=DEFAULT_BEAD, name=f"steel -> aluminium corner {bend_deg}")
     G.add_node("source", kind="source", pos=(0.0, 0.0))
-    G.add_node("corner", kind="corner", pos=((n + 1) * d, 0.0))
-    G.add_node("exit", kind="exit", pos=((n + 1) * d * (1 + math.cos(a)), (n + 1) * d * math.sin(a)),
-               bead=Bead(ALUMINIUM, d))
-    G.add_edge("source", "corner", n_beads=n)
-    G.add_edge("corner", "exit", n_beads=n, bead=Bead(ALUMINIUM, d))
+    add_chain(G, "source", 0.0, n, "corner", node="corner")
+    add_chain(G, "corner", math.radians(bend_deg), n, "exit", node="exit", bead=aluminium, junction_bead=aluminium)
     return validate(G)
 
 
