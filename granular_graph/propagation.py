@@ -233,6 +233,8 @@ def propagate(
                         ("prune_rtol", prune_rtol)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 <= value < math.inf):
             raise GranularGraphError(f"propagate: {name} must be a finite number >= 0, got {value!r}")
+    if prune_rtol >= 1:  # a fraction of the chain's largest pulse: 1 or more would drop the leading pulse itself
+        raise GranularGraphError(f"propagate: prune_rtol must be a fraction in [0, 1), got {prune_rtol!r}")
     if isinstance(max_pulses, bool) or not isinstance(max_pulses, int) or max_pulses < 1:
         raise GranularGraphError(f"propagate: max_pulses must be an integer >= 1, got {max_pulses!r}")
     incident = {}
