@@ -220,36 +220,19 @@ def test_two_junction_beads_at_one_point_are_refused():
         validate(G)
 
 
-def test_validate_and_the_dem_refuse_an_overlap_with_one_message():
+def test_the_dem_compiler_refuses_overlaps_with_validates_rule():
+    # an extension bead of one exit lands on a junction bead of another chain: only the DEM's
+    # extra beads overlap, and the message is validate's (network.check_overlaps)
     from granular_graph.dem.geometry import build_model
 
-    with pytest.raises(GeometryError) as by_validate:
-        validate(_crossing_chains())
-    from granular_graph import network
-
-    # the DEM compiler's own check on the same beads (validate skipped to reach it)
-    G = _crossing_chains()
-    real = network.validated_layout
-    try:
-        network.validated_layout = lambda G, **kw: _layout_without_overlap_check(G, real)
-        import granular_graph.dem.geometry as geo
-
-        saved = geo.validated_layout
-        geo.validated_layout = network.validated_layout
-        with pytest.raises(GeometryError) as by_dem:
-            build_model(G)
-    finally:
-        network.validated_layout = real
-        geo.validated_layout = saved
-    assert str(by_dem.value) == str(by_validate.value)
-
-
-def _layout_without_overlap_check(G, real):
-    from granular_graph import network
-
-    check = network._check_no_overlaps
-    network._check_no_overlaps = lambda L: None
-    try:
-        return real(G)
-    finally:
-        network._check_no_overlaps = check
+    D = 0.0095
+    G = nx.DiGraph()
+    G.add_node("s1", kind="source", pos=(0.0, 0.0))
+    G.add_node("e1", kind="exit", pos=(3 * D, 0.0))
+    G.add_edge("s1", "e1", n_beads=2)
+    G.add_node("s2", kind="source", pos=(6 * D, -3 * D))
+    G.add_node("e2", kind="exit", pos=(6 * D, 0.0))
+    G.add_edge("s2", "e2", n_beads=2)
+    validate(G)
+    with pytest.raises(GeometryError, match=r"^junction bead 'e2' and extension bead 3 of 'e1' overlap by "):
+        build_model(G, exit="extend", extension_beads=5)

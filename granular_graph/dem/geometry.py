@@ -44,10 +44,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..contact import HERTZ, bead_bead_stiffness, bead_wall_stiffness
-from ..errors import GeometryError, GranularGraphError, SourceError
+from ..errors import GranularGraphError, SourceError
 from ..excitation import resolve_source
 from ..materials import VEROCLEAR, Bead, Material
-from ..network import check_excitation, validated_layout
+from ..network import NODE_KINDS, OVERLAP_RTOL, check_excitation, check_overlaps, describe_bead, validated_layout
 from .kernels import Channels, Contacts, Walls
 from .wave import discrete_wave_profile
 
@@ -56,8 +56,6 @@ __all__ = ["DemModel", "build_model", "MODES", "SOURCES", "EXITS"]
 MODES = ("3d", "2d")
 SOURCES = ("striker", "inject")
 EXITS = ("free", "sensor", "extend")
-
-_OVERLAP_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -137,7 +135,7 @@ class DemModel:
 
     def describe(self, i: int) -> str:
         """A bead's label in words, for messages."""
-        return _describe(self.labels[i])
+        return describe_bead(self.labels[i])
 
     def kernel_arrays(self):
         """``(u, vel, Contacts, Walls, Channels)`` for the kernels (:mod:`~granular_graph.dem.kernels`),
@@ -152,15 +150,6 @@ class DemModel:
         walls = Walls(self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap)
         channels = Channels(np.ascontiguousarray(self.channel_lateral[:, :2]), self.channel_k)
         return cols(self.disp), cols(self.vel), contacts, walls, channels
-
-
-def _describe(lab) -> str:
-    if lab[0] == "node":
-        return f"junction bead {lab[1]!r}"
-    if lab[0] == "chain":
-        (u, v), k = lab[1], lab[2]
-        return f"bead {k + 1} of chain {u!r} -> {v!r}"
-    return f"{lab[0]} bead {lab[2] + 1 if len(lab) > 2 else ''} of {lab[1]!r}".replace("  ", " ")
 
 
 def _unit(x, y):
@@ -261,14 +250,14 @@ def build_model(
     for n in L.order:
         ins = [L.vector(p, n) for p in L.pred[n]]
         outs = [L.vector(n, s) for s in L.succ[n]]
-        kind = L.kind[n]
-        if kind in ("source",) or (kind == "split"):
-            axis = _unit(*(outs[0] if kind == "source" else ins[0]))
-        elif kind in ("merge", "exit"):
-            axis = _unit(*(outs[0] if kind == "merge" else ins[0]))
-        else:  # corner: the bisector of its two chains
+        kind = NODE_KINDS[L.kind[n]]
+        if kind.bent:  # a bend's bead sits on the bisector of its two chains
             (ti, to) = _unit(*ins[0]), _unit(*outs[0])
             axis = _unit(ti[0] + to[0], ti[1] + to[1])
+        elif kind.role == "merge" or not ins:  # along its one outgoing chain (a merge, a source)
+            axis = _unit(*outs[0])
+        else:  # along its one incoming chain (a fan-out, an exit)
+            axis = _unit(*ins[0])
         node_bead[n] = B.add(L.pos[n], L.node_bead[n], ("node", n), axis)
     for e in L.n_beads:
         axis = _unit(*L.vector(*e))
@@ -276,7 +265,7 @@ def build_model(
         chain_beads[e] = np.array(idx, dtype=np.int64)
     backing = []  # (bead index, unit normal into the bead) of corner backings and sensor walls
     for n in L.order:
-        if L.kind[n] == "corner" and corner_backing:
+        if NODE_KINDS[L.kind[n]].bent and corner_backing:
             ti = _unit(*L.vector(L.pred[n][0], n))
             to = _unit(*L.vector(n, L.succ[n][0]))
             out = _unit(ti[0] - to[0], ti[1] - to[1])  # where the bend pushes its bead
@@ -363,16 +352,9 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
     cr = radius[ci] + radius[cj]
     sep = pos[cj] - pos[ci]
     dist = np.linalg.norm(sep, axis=1)
-    bad = np.nonzero(dist < cr * (1.0 - _OVERLAP_RTOL))[0]
-    if len(bad):
-        c = bad[0]
-        what = lambda i: _describe(model_labels[i])  # noqa: E731
-        raise GeometryError(
-            f"{what(ci[c])} and {what(cj[c])} overlap by {cr[c] - dist[c]:.3g} m "
-            "at the start; move the chains apart (beads must start with zero overlap)"
-        )
+    check_overlaps(pos, radius, model_labels, pairs=np.stack([ci, cj], axis=1))  # validate's rule and message
     # Pairs that touch up to round-off touch exactly: no spurious 1e-18 m overlaps at t = 0.
-    touch = np.abs(dist - cr) <= _OVERLAP_RTOL * cr
+    touch = np.abs(dist - cr) <= OVERLAP_RTOL * cr
     ck = np.array([bead_bead_stiffness(beads[i], beads[j]) for i, j in pairs])
     disp = np.zeros_like(pos)
     for i, (dx, dy) in compress:  # an injected wave's ghosts, pre-compressed onto its profile
