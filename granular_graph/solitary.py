@@ -11,6 +11,15 @@ one place that converts between them.  The contact law and every exponent
 (``F^(1/6)``, ``F^(5/6)``, ``v^(6/5)``, ...) are read from
 :data:`granular_graph.contact.HERTZ`, never typed in here.
 
+The quasi-particle relations here (``M_EFF_RATIO``, ``V_EFF_RATIO``,
+:func:`effective_mass`, :func:`effective_velocity`,
+:func:`amplitude_from_effective_velocity`) are float transcriptions of the
+spec in :mod:`granular_graph.symbolic.waves` (m_eff/m = 18 sqrt(10) pi / 133,
+V_eff/v_m = 133/96, V_eff = A F^(5/6) with the exponent derived from
+``HERTZ.exponent``);
+``tests/test_symbolic.py::test_numeric_quasi_particle_follows_the_symbolic_spec``
+pins them to it to 1e-12.
+
 Derivation (Nesterenko's long-wave solution)
 --------------------------------------------
 With contact force :math:`F = K\delta^{3/2}`, strain :math:`\xi = \delta/D`
