@@ -187,16 +187,15 @@ def test_wall_material_beads_validate_too():
     assert validate(G) is G
 
 
-def _crossing_chains():
-    """Two straight chains (each a source and an exit) whose middle beads sit on one point."""
+def _two_chains(n, second_source, second_exit):
+    """Two straight chains of n beads, s1 -> e1 along +x from the origin and s2 -> e2 (positions in D)."""
     D = 0.0095
     G = nx.DiGraph()
-    G.add_node("s1", kind="source", pos=(0.0, 0.0))
-    G.add_node("e1", kind="exit", pos=(10 * D, 0.0))
-    G.add_edge("s1", "e1", n_beads=9)
-    G.add_node("s2", kind="source", pos=(5 * D, -5 * D))
-    G.add_node("e2", kind="exit", pos=(5 * D, 5 * D))
-    G.add_edge("s2", "e2", n_beads=9)
+    for name, kind, (x, y) in (("s1", "source", (0, 0)), ("e1", "exit", (n + 1, 0)),
+                               ("s2", "source", second_source), ("e2", "exit", second_exit)):
+        G.add_node(name, kind=kind, pos=(x * D, y * D))
+    G.add_edge("s1", "e1", n_beads=n)
+    G.add_edge("s2", "e2", n_beads=n)
     return G
 
 
@@ -204,20 +203,12 @@ def test_chains_crossing_through_one_bead_position_are_refused_naming_both_beads
     # bead k of a chain sits (k + 1) D from its source: the 5th beads of both chains are at (5D, 0)
     with pytest.raises(GeometryError, match=r"bead 5 of chain 's1' -> 'e1' and bead 5 of chain 's2' -> 'e2' "
                                             r"overlap by 0\.0095 m"):
-        validate(_crossing_chains())
+        validate(_two_chains(9, (5, -5), (5, 5)))
 
 
 def test_two_junction_beads_at_one_point_are_refused():
-    D = 0.0095
-    G = nx.DiGraph()
-    G.add_node("s1", kind="source", pos=(0.0, 0.0))
-    G.add_node("e1", kind="exit", pos=(3 * D, 0.0))
-    G.add_edge("s1", "e1", n_beads=2)
-    G.add_node("s2", kind="source", pos=(3 * D, -3 * D))
-    G.add_node("e2", kind="exit", pos=(3 * D, 0.0))  # on top of e1
-    G.add_edge("s2", "e2", n_beads=2)
     with pytest.raises(GeometryError, match=r"junction bead 'e1' and junction bead 'e2' overlap"):
-        validate(G)
+        validate(_two_chains(2, (3, -3), (3, 0)))  # e2 on top of e1
 
 
 def test_the_dem_compiler_refuses_overlaps_with_validates_rule():
@@ -225,14 +216,6 @@ def test_the_dem_compiler_refuses_overlaps_with_validates_rule():
     # extra beads overlap, and the message is validate's (network.check_overlaps)
     from granular_graph.dem.geometry import build_model
 
-    D = 0.0095
-    G = nx.DiGraph()
-    G.add_node("s1", kind="source", pos=(0.0, 0.0))
-    G.add_node("e1", kind="exit", pos=(3 * D, 0.0))
-    G.add_edge("s1", "e1", n_beads=2)
-    G.add_node("s2", kind="source", pos=(6 * D, -3 * D))
-    G.add_node("e2", kind="exit", pos=(6 * D, 0.0))
-    G.add_edge("s2", "e2", n_beads=2)
-    validate(G)
+    G = validate(_two_chains(2, (6, -3), (6, 0)))
     with pytest.raises(GeometryError, match=r"^junction bead 'e2' and extension bead 3 of 'e1' overlap by "):
         build_model(G, exit="extend", extension_beads=5)
