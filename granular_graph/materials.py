@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import checks
 from .contact import bead_bead_stiffness, bead_wall_stiffness, hertz_stiffness
 from .errors import MaterialError
 
@@ -28,6 +29,10 @@ __all__ = [
     "VEROCLEAR",
     "MATERIALS",
     "DEFAULT_BEAD",
+    "DENSITY_RANGE",
+    "YOUNGS_MODULUS_RANGE",
+    "DIAMETER_RANGE",
+    "POISSON_RANGE",
     "get_material",
     "hertz_stiffness",
     "bead_bead_stiffness",
@@ -35,14 +40,27 @@ __all__ = [
 ]
 
 
-def _positive(owner: str, key: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise MaterialError(f"{owner}: {key} must be a positive number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise MaterialError(f"{owner}: {key} must be a positive finite number, got {value!r}")
-    return v
+# Physical ranges of a bead's material and size.  They hold every real granular material with a
+# margin, and keep every derived quantity of the Hertz/DEM model a normal float64 (no overflow,
+# no subnormal): the mass rho pi D^3 / 6 stays in [5e-19, 6e7] kg, the compliance (1 - nu^2) / E
+# above 1e-30 1/Pa even next to nu = -1, the contact stiffness, contact time and wave speed
+# finite and > 0 for any pulse the analytic pass carries (tests/test_checks.py runs the extremes).
+DENSITY_RANGE = (1.0, 1e5)
+"""rho in kg/m^3: silica aerogel (~1-3) to osmium (22,590), a factor 4 above the densest solid."""
+YOUNGS_MODULUS_RANGE = (1e3, 1e13)
+"""E in Pa: soft gels and foams (~1 kPa) to diamond (1.2e12 Pa), a factor 8 above the stiffest solid."""
+DIAMETER_RANGE = (1e-6, 10.0)
+"""D in m: micrometre colloidal beads to 10 m boulders; below 1 um a Hertz contact of a continuum
+sphere is no longer the physics, and a scene of 10 m beads is already hundreds of metres."""
+POISSON_RANGE = (-1.0, 0.5)
+"""nu, open at both ends: the bounds of a positive elastic energy (at 0.5 the bulk modulus, at -1 the
+shear modulus is infinite)."""
+
+
+def _check_range(owner: str, key: str, value, bounds, unit: str, inclusive=(True, True)) -> float:
+    low, high = bounds
+    return checks.finite_number(owner, key, value, unit=unit, low=low, high=high, inclusive=inclusive,
+                                error=MaterialError)
 
 
 @dataclass(frozen=True)
@@ -76,20 +94,15 @@ class Material:
     source: str = ""
 
     def __post_init__(self) -> None:
+        checks.name("material", "name", self.name, error=MaterialError)
         owner = f"material {self.name!r}"
-        object.__setattr__(self, "density", _positive(owner, "density", self.density))
-        object.__setattr__(
-            self, "youngs_modulus", _positive(owner, "youngs_modulus", self.youngs_modulus)
-        )
-        try:
-            nu = float(self.poisson_ratio)
-        except (TypeError, ValueError):
-            nu = float("nan")
-        if not (-1.0 < nu < 0.5):
-            raise MaterialError(
-                f"{owner}: poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}"
-            )
-        object.__setattr__(self, "poisson_ratio", nu)
+        checks.name(owner, "source", self.source, error=MaterialError)
+        object.__setattr__(self, "density", _check_range(owner, "density", self.density, DENSITY_RANGE, "kg/m^3"))
+        object.__setattr__(self, "youngs_modulus",
+                           _check_range(owner, "youngs_modulus", self.youngs_modulus, YOUNGS_MODULUS_RANGE, "Pa"))
+        object.__setattr__(self, "poisson_ratio",
+                           _check_range(owner, "poisson_ratio", self.poisson_ratio, POISSON_RANGE, "",
+                                        inclusive=(False, False)))
 
     @property
     def compliance(self) -> float:
@@ -128,9 +141,8 @@ class Bead:
                 f"bead: material must be a Material (or a preset name via get_material), "
                 f"got {self.material!r}"
             )
-        object.__setattr__(
-            self, "diameter", _positive(f"bead of {self.material.name}", "diameter", self.diameter)
-        )
+        object.__setattr__(self, "diameter", _check_range(f"bead of {self.material.name}", "diameter",
+                                                          self.diameter, DIAMETER_RANGE, "m"))
 
     @property
     def radius(self) -> float:

@@ -70,8 +70,8 @@ def test_two_identical_spheres_have_k_equal_e_sqrt_2r_over_3_one_minus_nu2():
 def test_stiffness_mixing_is_symmetric_and_a_wall_is_an_infinite_sphere(other):
     a = DEFAULT_BEAD
     assert bead_bead_stiffness(a, other) == pytest.approx(bead_bead_stiffness(other, a), rel=1e-15)
-    huge = Bead(other.material, 1e9)
-    assert bead_wall_stiffness(a, other.material) == pytest.approx(bead_bead_stiffness(a, huge), rel=1e-8)
+    huge = HERTZ.stiffness(a.material.compliance, a.radius, other.material.compliance, 0.5e9)  # a 1e9 m sphere: no Bead
+    assert bead_wall_stiffness(a, other.material) == pytest.approx(huge, rel=1e-8)
     c = a.material.compliance + other.material.compliance
     assert bead_wall_stiffness(a, other.material) == pytest.approx(4 / 3 / c * math.sqrt(a.radius), rel=1e-14)
     assert HERTZ.stiffness(a.material.compliance, a.radius, c - a.material.compliance, np.inf) == \

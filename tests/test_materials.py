@@ -46,7 +46,8 @@ def test_bead_bead_stiffness_is_the_seeds_kij_and_symmetric(other):
 
 def test_wall_is_the_limit_of_an_infinitely_large_sphere():
     k_wall = bead_wall_stiffness(DEFAULT_BEAD, VEROCLEAR)
-    k_big = bead_bead_stiffness(DEFAULT_BEAD, Bead(VEROCLEAR, 1e9))
+    # a 1e9 m sphere is no Bead (D <= 10 m), but the stiffness function takes its radius
+    k_big = hertz_stiffness(STEEL_420C.compliance, DEFAULT_BEAD.radius, VEROCLEAR.compliance, 0.5e9)
     assert k_wall == pytest.approx(k_big, rel=1e-9)
     c = (1 - 0.28**2) / 200e9 + (1 - 0.35**2) / 2.5e9
     assert k_wall == pytest.approx(4 / 3 / c * math.sqrt(0.00475), rel=1e-14)
