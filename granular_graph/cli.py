@@ -21,8 +21,6 @@ line ``granular-graph: error: ...`` on stderr and exits with code 2.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 from pathlib import Path
 
@@ -39,6 +37,10 @@ PROG = "granular-graph"
 
 class _UsageError(Exception):
     pass
+
+
+class _Interrupted(Exception):
+    """Ctrl-C, with the one line that says what was saved."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -99,8 +101,7 @@ def _run_derive(args) -> int:
     G = load_scene(args.scene) if args.scene else None
     doc = derive_report(G, latex=args.latex)
     if args.json:
-        json.dump(doc, sys.stdout, indent=2, default=_json_default)
-        sys.stdout.write("\n")
+        _dump(doc)
     else:
         print(format_report(doc, latex=args.latex))
     return 0
@@ -178,8 +179,10 @@ def _run_dem(args) -> int:
 
 
 def _dump(payload) -> None:
-    json.dump(payload, sys.stdout, indent=2, default=_json_default)
-    sys.stdout.write("\n")
+    """Every ``--json`` output: strict JSON (no NaN: null with a reason; :mod:`granular_graph.jsonsafe`)."""
+    from .jsonsafe import dump
+
+    dump(payload, sys.stdout)
 
 
 def format_table(G: nx.DiGraph, result: Propagation) -> str:
@@ -267,13 +270,31 @@ def _run_validate(args) -> int:
     return 0
 
 
-def _executor(spec: str):
-    """A concurrent.futures executor from ``local``, ``processes:N`` or ``dask:ADDRESS``."""
+def _ignore_sigint() -> None:
+    """Worker processes leave Ctrl-C to the parent, which stops them and reports what was saved
+    (a traceback from every worker would say nothing more)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _warn(message: str) -> None:
+    print(f"{PROG}: warning: {message}".replace("\n", " "), file=sys.stderr)
+
+
+def _executor(spec: str, n_tasks: int | None = None):
+    """A concurrent.futures executor from ``local``, ``processes:N`` or ``dask:ADDRESS``.
+
+    A process pool never has more workers than the sweep has tasks (``n_tasks``), and
+    ``processes:N`` above the machine's core count is run with a warning.
+    """
     import os
     from concurrent.futures import ProcessPoolExecutor
 
+    cores = os.cpu_count() or 1
+    cap = max(1, n_tasks) if n_tasks is not None else None
     if spec == "local":
-        return ProcessPoolExecutor(os.cpu_count() or 1), None
+        return ProcessPoolExecutor(min(cores, cap or cores), initializer=_ignore_sigint), None
     if spec.startswith("processes:"):
         try:
             n = int(spec.split(":", 1)[1])
@@ -281,29 +302,48 @@ def _executor(spec: str):
             n = 0
         if n < 1:
             raise _UsageError(f"--executor {spec}: give processes:N with N >= 1")
-        return ProcessPoolExecutor(n), None
+        if n > cores:
+            _warn(f"--executor {spec}: more workers than this machine's {cores} cores; they share them")
+        return ProcessPoolExecutor(min(n, cap or n), initializer=_ignore_sigint), None
     if spec.startswith("dask:"):
+        address = spec.split(":", 1)[1].strip()
+        if not address:
+            raise _UsageError(f"--executor {spec}: give the scheduler's address, dask:ADDRESS "
+                              "(e.g. dask:tcp://127.0.0.1:8786)")
         try:
             from distributed import Client
         except ImportError:
             raise _UsageError("--executor dask:...: install the dask extra (pip install 'granular-graph[dask]')") from None
         try:
-            client = Client(spec.split(":", 1)[1], timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise _UsageError(f"--executor {spec}: cannot reach the scheduler ({exc})") from None
+            client = Client(address, timeout="10s")
+        except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, a malformed address (ValueError, ...)
+            why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise _UsageError(f"--executor {spec}: cannot reach the scheduler ({why})") from None
         return client.get_executor(), client
     raise _UsageError(f"--executor {spec}: valid: local, processes:N, dask:ADDRESS")
 
 
+def _stop_workers(executor) -> None:
+    """After Ctrl-C: drop the queued chunks and end the pool's workers now (a DEM chunk can run
+    for minutes; its rows are not saved anyway)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    executor.shutdown(wait=False, cancel_futures=True)
+    if isinstance(executor, ProcessPoolExecutor):
+        for proc in list((getattr(executor, "_processes", None) or {}).values()):
+            proc.terminate()
+
+
 def _run_screen(args) -> int:
-    from .screening import load_sweep, screen
+    from .screening import ScreenInterrupted, grid_size, load_sweep, screen
 
     base, vary, objective = load_sweep(args.sweep)
     if args.out and Path(args.out).suffix.lower() not in (".csv", ".parquet"):
         raise _UsageError(f"--out {args.out}: give a .csv or .parquet file name")
     if args.chunk < 1:
         raise _UsageError(f"--chunk {args.chunk}: give an integer >= 1")
-    executor, client = _executor(args.executor)
+    n_tasks = -(-grid_size(vary) // args.chunk)
+    executor, client = _executor(args.executor, n_tasks)
     bar = None
     if sys.stderr.isatty() and not args.json:
         from tqdm import tqdm
@@ -316,13 +356,23 @@ def _run_screen(args) -> int:
             bar.n = done
             bar.refresh()
 
+    interrupted = False
     try:
         df = screen(base, vary, objective=objective, executor=executor, out=args.out, chunk=args.chunk,
                     progress=progress, model=args.model)
+    except ScreenInterrupted as exc:
+        interrupted = True
+        if exc.out is None:
+            raise _Interrupted(f"{exc.saved} rows saved (no --out FILE: give one to make a sweep resumable)") from None
+        raise _Interrupted(f"{exc.saved} rows saved to {exc.out}; rerun the same command to resume") from None
     finally:
         if bar is not None:
             bar.close()
-        executor.shutdown()
+        if executor is not None:
+            if interrupted:
+                _stop_workers(executor)
+            else:
+                executor.shutdown()
         if client is not None:
             client.close()
     if args.json:
@@ -370,6 +420,8 @@ def _run(args) -> int:
 
         cv = cross_validate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity,
                             leading_only=not args.trailing)
+    for flag in result.flags:  # outside the envelope in which the pass was checked: say so, on stderr
+        print(f"warning: {flag}", file=sys.stderr)
     if args.json:
         payload = {"scene": str(G.graph.get("name", "scene")), **result.to_dict()}
         if cv is not None:
@@ -388,23 +440,35 @@ def _run(args) -> int:
     return 0
 
 
-def _json_default(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return str(value)
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    _warn(str(message))
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``granular-graph`` command; returns the exit code."""
-    try:
-        args = _parser().parse_args(argv)
-        return _run(args)
-    except (_UsageError, GranularGraphError) as exc:
-        print(f"{PROG}: error: {exc}".replace("\n", " "), file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # the reader (e.g. `| head`) closed the pipe: stop quietly
-        sys.stdout = None
-        return 0
+    """Entry point of the ``granular-graph`` command; returns the exit code.
+
+    0 on success, 2 on a user error (one line on stderr), 130 on Ctrl-C (one line: what was
+    saved and how to resume).  Warnings print as one line each.
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        try:
+            args = _parser().parse_args(argv)
+            return _run(args)
+        except (_UsageError, GranularGraphError) as exc:
+            print(f"{PROG}: error: {exc}".replace("\n", " "), file=sys.stderr)
+            return 2
+        except _Interrupted as exc:
+            print(f"{PROG}: interrupted: {exc}", file=sys.stderr)
+            return 130
+        except KeyboardInterrupt:
+            print(f"{PROG}: interrupted; the command did not finish: rerun it", file=sys.stderr)
+            return 130
+        except BrokenPipeError:  # the reader (e.g. `| head`) closed the pipe: stop quietly
+            sys.stdout = None
+            return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

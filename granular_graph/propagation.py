@@ -71,7 +71,13 @@ from .errors import GranularGraphError
 from .excitation import DEFAULT_STRIKER_VELOCITY, resolve_source
 from .network import check_excitation
 
-__all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY"]
+__all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY",
+           "ANALYTIC_BEND_LIMIT_DEG", "envelope_flags"]
+
+ANALYTIC_BEND_LIMIT_DEG = 60.0
+"""Degrees: the steepest bend at which the pass was checked against the DEM and agrees (a backed
+corner: within 3.5 % from 45 to 60 degrees, +7.5 % at 65, +61 % at 70, +281 % at 80 degrees, DEM over
+the pass; ``validation/coefficients_vs_angle/steep_corners.py``).  Steeper junctions are flagged."""
 
 _FIELD = engine.WORD_C - 1  # one count of a packed path word (engine.unpack_word, inlined in the hot loop)
 
@@ -147,6 +153,9 @@ class Propagation:
         ``over_max_pulses``.
     settings : dict
         The tolerances used.
+    flags : tuple of str
+        Where the scene leaves the envelope in which the pass was checked against the
+        DEM (:func:`envelope_flags`); empty inside it.
     merges : dict
         ``merge node -> tuple of incoming chains (u, node)`` whose leading pulses
         formed the merge's leading outgoing pulse, first arrival first: one chain
@@ -161,6 +170,7 @@ class Propagation:
     dropped: dict
     settings: dict = field(default_factory=dict)
     merges: dict = field(default_factory=dict)
+    flags: tuple = ()
 
     def exit(self, node) -> ExitRow:
         """The row of exit ``node``."""
@@ -182,6 +192,7 @@ class Propagation:
             "n_pulses": self.n_pulses,
             "dropped": dict(self.dropped),
             "settings": dict(self.settings),
+            "flags": list(self.flags),
         }
 
 
@@ -279,4 +290,33 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges) -
         dropped=dropped,
         settings=settings,
         merges=merges,
+        flags=envelope_flags(scene),
     )
+
+
+def envelope_flags(scene: CompiledScene) -> tuple:
+    """One line per junction whose bend is steeper than :data:`ANALYTIC_BEND_LIMIT_DEG`.
+
+    Examples
+    --------
+    >>> from granular_graph.topologies import corner
+    >>> envelope_flags(compile_scene(corner(35.0)))
+    ()
+    >>> envelope_flags(compile_scene(corner(70.0)))  # doctest: +ELLIPSIS
+    ("corner 'corner': a bend of 70 degrees is beyond 60 degrees, ...",)
+    """
+    cached = scene.__dict__.get("_flags")
+    if cached is not None:
+        return cached
+    limit = math.radians(ANALYTIC_BEND_LIMIT_DEG) + 1e-9
+    out = []
+    for rec in scene.records:
+        bends = getattr(rec, "bends", ())
+        if bends and max(abs(b) for b in bends) > limit:
+            deg = math.degrees(max(abs(b) for b in bends))
+            kind = scene.graph.nodes[rec.node].get("kind", "junction")
+            out.append(f"{kind} {rec.node!r}: a bend of {deg:.4g} degrees is beyond {ANALYTIC_BEND_LIMIT_DEG:g} "
+                       "degrees, the steepest at which the analytic pass agrees with the DEM; the DEM gives up "
+                       "to 3.8x more there (check it with granular-graph compare)")
+    scene.__dict__["_flags"] = tuple(out)
+    return scene.__dict__["_flags"]

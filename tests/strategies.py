@@ -14,6 +14,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 
 from granular_graph.materials import DEFAULT_BEAD
+from granular_graph.errors import GeometryError
 from granular_graph.network import validate
 from granular_graph.topologies import add_chain, paper_network
 
@@ -34,6 +35,14 @@ class _Builder:
     def chain(self, u, heading, n_beads, kind):
         self.count += 1
         return add_chain(self.G, u, heading, n_beads, kind, node=f"{kind}{self.count}")
+
+
+def _valid(G):
+    """``validate(G)``; a random tree whose branches cross or touch is not a scene: draw another."""
+    try:
+        return validate(G)
+    except GeometryError:
+        assume(False)
 
 
 @st.composite
@@ -57,7 +66,7 @@ def trees(draw, max_depth=4):
             grow(sp, heading - alpha, depth + 1)
 
     grow(s, 0.0, 0)
-    return validate(b.G)
+    return _valid(b.G)
 
 
 @st.composite

@@ -185,3 +185,14 @@ def test_screen_prints_json_rows_and_resumes_from_its_out_file(capsys, tmp_path)
 def test_screen_user_errors_print_one_line_and_exit_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == "" and err.count("\n") == 1 and message in err
+
+
+def test_predict_warns_on_stderr_when_a_bend_leaves_the_checked_envelope(tmp_path, capsys):
+    from granular_graph.cli import main
+
+    scene = tmp_path / "steep.toml"
+    scene.write_text('[network]\nbuilder = "corner"\nalpha_deg = 75.0\n')
+    assert main(["predict", str(scene), "--json"]) in (0, None)
+    out = capsys.readouterr()
+    assert json.loads(out.out)["flags"][0].startswith("corner 'corner': a bend of 75 degrees")
+    assert out.err.startswith("warning: corner 'corner': a bend of 75 degrees is beyond 60 degrees")

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from granular_graph import coefficients as coef
-from granular_graph.errors import ExcitationError, GranularGraphError, UnsupportedJunctionError
+from granular_graph.errors import ExcitationError, GeometryError, GranularGraphError, UnsupportedJunctionError
 from granular_graph.materials import DEFAULT_BEAD
 from granular_graph.network import validate
 from granular_graph.propagation import compile_scene, propagate
@@ -297,7 +297,10 @@ def asymmetric_trees(draw, max_depth=3):
                 grow(v, heading + math.radians(bend), depth + 1)
 
     grow("n0", 0.0, 0)
-    return validate(G)
+    try:
+        return validate(G)
+    except GeometryError:  # branches that cross or touch: not a scene, draw another
+        assume(False)
 
 
 @PROPERTY
@@ -459,3 +462,14 @@ def test_a_tree_transmits_the_product_of_its_coefficients(G):
                 angle = junction_angles(G, n)[n, path[path.index(n) + 1]]
                 lf += coef.log_split(angle) if G.nodes[n]["kind"] == "split" else coef.log_corner(angle)
         assert row.time == pytest.approx(t, rel=1e-12)
+
+
+def test_junctions_steeper_than_the_checked_envelope_are_flagged_not_silent():
+    from granular_graph.propagation import ANALYTIC_BEND_LIMIT_DEG
+    from granular_graph.topologies import corner
+
+    assert propagate(corner(ANALYTIC_BEND_LIMIT_DEG)).flags == ()
+    assert propagate(y_split(35.0)).flags == ()
+    (flag,) = propagate(corner(70.0)).flags
+    assert flag.startswith("corner 'corner': a bend of 70 degrees is beyond 60 degrees")
+    assert propagate(corner(80.0)).to_dict()["flags"] == [propagate(corner(80.0)).flags[0]]
