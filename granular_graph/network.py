@@ -48,11 +48,11 @@ granular_graph.errors.GeometryError: chain 's' -> 'e' does not close: its juncti
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
 import networkx as nx
 
+from . import checks
 from .errors import (
     BendAngleError,
     ChainLengthError,
@@ -90,6 +90,9 @@ __all__ = [
     "check_overlaps",
     "describe_bead",
     "OVERLAP_RTOL",
+    "POSITION_LIMIT",
+    "MAX_CHAIN_BEADS",
+    "LENGTH_RTOL_MAX",
 ]
 
 @dataclass(frozen=True)
@@ -139,6 +142,19 @@ NODE_KINDS = {k.name: k for k in (
 
 KINDS = tuple(NODE_KINDS)
 EXCITATION_KEYS = ("amplitude", "striker_velocity")
+
+POSITION_LIMIT = 1e9
+"""|x|, |y| of a junction bead in metres at most this: differences and lengths of positions stay
+finite (``pos = 1e308`` would overflow them), and it is longer than the longest chain a memory holds
+(MAX_CHAIN_BEADS beads of the largest 10 m bead)."""
+
+MAX_CHAIN_BEADS = 10**7
+"""``n_beads`` of one chain at most this: validate's overlap check holds about 100 bytes a bead
+(1 GB here), and 10^7 beads of 9.5 mm make a 95 km chain."""
+
+LENGTH_RTOL_MAX = 0.1
+"""``validate(length_rtol=...)`` is in (0, LENGTH_RTOL_MAX]: above a tenth of a bead per bead the
+closure check no longer tells n_beads from n_beads + 1 on a ten-bead chain."""
 
 _ANGLE_EPS = 1e-9  # rad: a bend below this is "no bend", one within it of 90 deg is "90 deg"
 _CLEARANCE_RTOL = 1e-9
@@ -216,14 +232,6 @@ def exits(G: nx.DiGraph) -> list:
     return [n for n, k in G.nodes(data="kind") if k == "exit"]
 
 
-def _check_positive_number(where: str, key: str, value, unit: str, allow_zero: bool = False) -> None:
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ExcitationError(f"{where}: {key} must be a finite number {bound} ({unit}), got {value!r}")
-
-
 def check_excitation(where: str, *, amplitude=None, striker_velocity=None, time=None) -> None:
     """Raise :class:`ExcitationError` unless the given excitation values are valid.
 
@@ -237,11 +245,11 @@ def check_excitation(where: str, *, amplitude=None, striker_velocity=None, time=
     if amplitude is not None and striker_velocity is not None:
         raise ExcitationError(f"{where}: give amplitude or striker_velocity, not both")
     if amplitude is not None:
-        _check_positive_number(where, "amplitude", amplitude, "N")
+        checks.positive(where, "amplitude", amplitude, unit="N", error=ExcitationError)
     if striker_velocity is not None:
-        _check_positive_number(where, "striker_velocity", striker_velocity, "m/s")
+        checks.positive(where, "striker_velocity", striker_velocity, unit="m/s", error=ExcitationError)
     if time is not None:
-        _check_positive_number(where, "time", time, "s", allow_zero=True)
+        checks.positive(where, "time", time, unit="s", allow_zero=True, error=ExcitationError)
 
 
 def _check_pos(n, data) -> None:
@@ -249,25 +257,35 @@ def _check_pos(n, data) -> None:
         raise PositionError(f"node {n!r} has no 'pos'; give pos=(x, y) in metres")
     pos = data["pos"]
     try:
-        ok = len(pos) == 2 and all(
-            isinstance(c, numbers.Real) and not isinstance(c, bool) and math.isfinite(c) for c in pos
-        )
-    except TypeError:
+        ok = len(pos) == 2
+        for c in pos:
+            checks.finite_number("", "pos", c, low=-POSITION_LIMIT, high=POSITION_LIMIT)
+    except (TypeError, GranularGraphError):
         ok = False
     if not ok:
-        raise PositionError(f"node {n!r} has pos={pos!r}; give two finite numbers (x, y) in metres")
+        raise PositionError(f"node {n!r} has pos={pos!r}; give two finite numbers (x, y) in metres, "
+                            f"each {checks.describe_range(-POSITION_LIMIT, POSITION_LIMIT)}")
+
+
+def _check_exit_r(n, data) -> None:
+    r = data.get("r")
+    if r is not None:
+        checks.finite_number(f"exit {n!r}", "r", r, error=GranularGraphError)
 
 
 def _check_n_beads(u, v, data) -> None:
     if "n_beads" not in data:
         raise ChainLengthError(f"chain {u!r} -> {v!r} has no 'n_beads'; give an integer >= 0")
     nb = data["n_beads"]
-    if isinstance(nb, bool) or not isinstance(nb, numbers.Integral):
+    if not checks.is_integer(nb):
         raise ChainLengthError(
             f"chain {u!r} -> {v!r} has n_beads={nb!r} ({type(nb).__name__}); give an integer >= 0"
         )
     if nb < 0:
         raise ChainLengthError(f"chain {u!r} -> {v!r} has n_beads={nb}; give an integer >= 0")
+    if nb > MAX_CHAIN_BEADS:
+        raise ChainLengthError(f"chain {u!r} -> {v!r} has n_beads={nb}; give an integer in [0, {MAX_CHAIN_BEADS:,}] "
+                               "(one chain of at most ten million beads)")
 
 
 class Layout:
@@ -401,7 +419,8 @@ def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
     G : networkx.DiGraph
         The scene (schema in the module docstring).
     length_rtol : float
-        Relative tolerance on chain closure (junction distance vs bead length).
+        Relative tolerance on chain closure (junction distance vs bead length), a finite
+        number in (0, 0.1] (:data:`LENGTH_RTOL_MAX`).
 
     Returns
     -------
@@ -522,6 +541,8 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
     ``angles`` (:meth:`Layout.junction_angles` of every node), so callers such
     as the analytic pass need not recompute them.
     """
+    checks.finite_number("validate", "length_rtol", length_rtol, low=0.0, high=LENGTH_RTOL_MAX,
+                         inclusive=(False, True))
     if not isinstance(G, nx.DiGraph) or G.is_multigraph():
         raise GranularGraphError(
             f"a scene is a networkx.DiGraph, got {type(G).__name__}; build it with nx.DiGraph()"
@@ -532,12 +553,15 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
     if not isinstance(bead, Bead):
         raise GranularGraphError(f"graph attribute 'bead' must be a Bead, got {bead!r}")
     for n, data in G.nodes(data=True):
+        checks.node_id("node id", n)
         kind = data.get("kind")
         if kind not in KINDS:
             raise NodeKindError(f"node {n!r} has kind={kind!r}; valid kinds: {', '.join(KINDS)}")
         _check_pos(n, data)
         if "bead" in data and not isinstance(data["bead"], Bead):
             raise GranularGraphError(f"node {n!r}: 'bead' must be a Bead, got {data['bead']!r}")
+        if kind == "exit":
+            _check_exit_r(n, data)
         if kind != "source" and any(k in data for k in EXCITATION_KEYS + ("time",)):
             raise ExcitationError(
                 f"node {n!r} is a {kind} but carries an excitation; only sources take "
