@@ -209,6 +209,9 @@ def node_id(where: str, value, *, error=GranularGraphError):
     ...
     granular_graph.errors.GranularGraphError: nodes[0].id must be a string (or an integer), got ('a', 1) (tuple)
     """
-    if not (isinstance(value, str) or is_integer(value)):
-        raise error(f"{where} must be a string (or an integer), {_got(value)}")
+    def ok(v):
+        return isinstance(v, str) or is_integer(v)
+
+    if not ok(value):
+        raise error(f"{where} must be a string (or an integer), {_got(value, ok)}")
     return value
