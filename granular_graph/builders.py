@@ -31,6 +31,7 @@ from typing import Callable, Mapping
 
 import networkx as nx
 
+from . import checks
 from .errors import GranularGraphError
 from .materials import DEFAULT_BEAD, Bead
 from .network import KINDS, graph_bead, node_bead, validate
@@ -51,15 +52,12 @@ __all__ = [
 
 
 def _count(name: str, value, minimum: int = 0) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise GranularGraphError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return checks.integer("", name, value, low=minimum)
 
 
 def _angle(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (0.0 < value < 90.0):
-        raise GranularGraphError(f"{name} must be a number of degrees in (0, 90), got {value!r}")
-    return math.radians(float(value))
+    return math.radians(checks.finite_number("", name, value, unit="degrees", low=0.0, high=90.0,
+                                             inclusive=(False, False)))
 
 
 def _bead(bead) -> Bead:
