@@ -63,7 +63,8 @@ SPEED = HERTZ.speed_exponent
 
 WORD_S, WORD_C, WORD_M = 1 << 40, 1 << 20, 1
 """A path word (counts of splits, corners, recombinations) packed in one integer, S * 2^40 + C * 2^20 + M:
-integer order is the words' lexicographic order, and a junction adds one constant."""
+integer order is the words' lexicographic order, and a junction adds one constant.  Each count holds
+up to 2^20 - 1 junctions on one path (a paper network of a million levels)."""
 _FAN_OUT_WORD = (WORD_S, WORD_C)  # FanOut.word_index 0: a split, 1: a corner
 _FIELD = (1 << 20) - 1
 
@@ -142,7 +143,6 @@ class _ArrayOps(Ops):
     def table(table, mask):
         return table[mask]
 
-
     @staticmethod
     def order(t, lf, w):
         if len(t) == 2:  # the common case, from the rule's own comparison
@@ -178,16 +178,20 @@ class DenseTable:
     @classmethod
     def of(cls, tables, k: int) -> "DenseTable":
         """Stack the :class:`~granular_graph.compile.Recombination` tables of B designs."""
-        lt = np.zeros((1 << k, len(tables)))
-        act = np.zeros((1 << k, len(tables)), dtype=np.int64)
+        # designs of one geometry share their compiled table: fill each distinct one once
+        index: dict = {}
+        which = np.array([index.setdefault(id(t), len(index)) for t in tables])
+        distinct = list({id(t): t for t in tables}.values())
+        lt = np.zeros((1 << k, len(distinct)))
+        act = np.zeros((1 << k, len(distinct)), dtype=np.int64)
         for mask in range(1 << k):
             if bin(mask).count("1") < 2:
                 continue
-            for b, t in enumerate(tables):
+            for u, t in enumerate(distinct):
                 x, a = t[mask]
                 if x is not None:
-                    lt[mask, b], act[mask, b] = x, a
-        return cls(lt, act)
+                    lt[mask, u], act[mask, u] = x, a
+        return cls(lt[:, which], act[:, which])
 
     def __getitem__(self, mask):
         if self.log_t.ndim == 1:
