@@ -65,9 +65,8 @@ from dataclasses import dataclass, field
 
 import networkx as nx
 
-from . import engine
+from . import checks, engine
 from .compile import CompiledScene, Merge, compile_scene
-from .errors import GranularGraphError
 from .excitation import DEFAULT_STRIKER_VELOCITY, resolve_source
 from .network import check_excitation
 
@@ -240,14 +239,11 @@ def propagate(
     """
     scene = G if isinstance(G, CompiledScene) else compile_scene(G)
     check_excitation("propagate", amplitude=amplitude, striker_velocity=striker_velocity)
-    for name, value in (("amplitude_rtol", amplitude_rtol), ("merge_window", merge_window),
-                        ("prune_rtol", prune_rtol)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 <= value < math.inf):
-            raise GranularGraphError(f"propagate: {name} must be a finite number >= 0, got {value!r}")
-    if prune_rtol >= 1:  # a fraction of the chain's largest pulse: 1 or more would drop the leading pulse itself
-        raise GranularGraphError(f"propagate: prune_rtol must be a fraction in [0, 1), got {prune_rtol!r}")
-    if isinstance(max_pulses, bool) or not isinstance(max_pulses, int) or max_pulses < 1:
-        raise GranularGraphError(f"propagate: max_pulses must be an integer >= 1, got {max_pulses!r}")
+    checks.positive("propagate", "amplitude_rtol", amplitude_rtol, allow_zero=True)
+    checks.positive("propagate", "merge_window", merge_window, allow_zero=True)
+    # a fraction of the chain's largest pulse: 1 or more would drop the leading pulse itself
+    checks.finite_number("propagate", "prune_rtol", prune_rtol, low=0.0, high=1.0, inclusive=(True, False))
+    checks.integer("propagate", "max_pulses", max_pulses, low=1)
     incident = {}
     for src in scene.sources:
         exc = resolve_source(src.bead, src.amplitude, src.striker_velocity, src.time,
