@@ -159,16 +159,21 @@ def stack(scenes) -> SceneBatch:
                 f"merge {rec.node!r} has {len(rec.chains_in)} incoming chains; the batched pass handles merges of "
                 f"up to {MAX_BATCH_MERGE_INPUTS} (use propagate() for this scene)"
             )
-    records = tuple(_stack_record([sc.records[q] for sc in scenes]) for q in range(len(scenes[0].records)))
-    exc = [[resolve_source(s.bead, s.amplitude, s.striker_velocity, s.time) for s in sc.sources] for sc in scenes]
+    # A batch often repeats a scene (one geometry under many excitations): stack each distinct one once.
+    index: dict = {}
+    which = np.array([index.setdefault(id(sc), len(index)) for sc in scenes])
+    distinct = list({id(sc): sc for sc in scenes}.values())
+    records = tuple(_take_record(_stack_record([sc.records[q] for sc in distinct]), which)
+                    for q in range(len(distinct[0].records)))
+    exc = [[resolve_source(s.bead, s.amplitude, s.striker_velocity, s.time) for s in sc.sources] for sc in distinct]
     return SceneBatch(
         template=scenes[0],
-        log_length=np.array([sc.log_length for sc in scenes]),
-        log_speed=np.array([sc.log_speed for sc in scenes]),
-        log_width=np.array([sc.log_width for sc in scenes]),
+        log_length=np.array([sc.log_length for sc in distinct])[which],
+        log_speed=np.array([sc.log_speed for sc in distinct])[which],
+        log_width=np.array([sc.log_width for sc in distinct])[which],
         records=records,
-        incident=np.log(np.array([[e.amplitude for e in row] for row in exc])),
-        t0=np.array([[e.time for e in row] for row in exc]),
+        incident=np.log(np.array([[e.amplitude for e in row] for row in exc]))[which],
+        t0=np.array([[e.time for e in row] for row in exc])[which],
     )
 
 

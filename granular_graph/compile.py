@@ -291,8 +291,10 @@ class CompiledScene:
 
     def topology(self) -> tuple:
         """What scenes of one topology share: the chains and, per record, its type, node and chain ids."""
-        return self.edges, tuple((type(r).__name__, r.node) + tuple(getattr(r, f) for f in _CHAIN_FIELDS[type(r)])
-                                 for r in self.records)
+        if "_topology" not in self.__dict__:
+            self.__dict__["_topology"] = self.edges, tuple(
+                (type(r).__name__, r.node) + tuple(getattr(r, f) for f in _CHAIN_FIELDS[type(r)]) for r in self.records)
+        return self.__dict__["_topology"]
 
 
 _CHAIN_FIELDS = {t: tuple(f.name for f in fields(t) if f.name.startswith("chain")) for t in (Source, FanOut, Merge, Exit)}
