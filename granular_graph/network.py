@@ -93,6 +93,7 @@ __all__ = [
     "POSITION_LIMIT",
     "MAX_CHAIN_BEADS",
     "LENGTH_RTOL_MAX",
+    "STRIKER_VELOCITY_RANGE",
 ]
 
 @dataclass(frozen=True)
@@ -155,6 +156,13 @@ MAX_CHAIN_BEADS = 10**7
 LENGTH_RTOL_MAX = 0.1
 """``validate(length_rtol=...)`` is in (0, LENGTH_RTOL_MAX]: above a tenth of a bead per bead the
 closure check no longer tells n_beads from n_beads + 1 on a ten-bead chain."""
+
+STRIKER_VELOCITY_RANGE = (1e-100, 1e100)
+"""m/s.  A guard of the float range, not physics: the incident force grows as v^(6/5) times the
+bead's stiffness and mass, and outside this range it would underflow to 0 (``log(0)``) or
+overflow to inf for the beads of :mod:`granular_graph.materials`' ranges (1e-100 m/s gives at
+least 1e-132 N, 1e100 m/s at most 1e136 N).  Amplitudes themselves are carried as logs and
+need no bound."""
 
 _ANGLE_EPS = 1e-9  # rad: a bend below this is "no bend", one within it of 90 deg is "90 deg"
 _CLEARANCE_RTOL = 1e-9
@@ -247,7 +255,9 @@ def check_excitation(where: str, *, amplitude=None, striker_velocity=None, time=
     if amplitude is not None:
         checks.positive(where, "amplitude", amplitude, unit="N", error=ExcitationError)
     if striker_velocity is not None:
-        checks.positive(where, "striker_velocity", striker_velocity, unit="m/s", error=ExcitationError)
+        low, high = STRIKER_VELOCITY_RANGE
+        checks.finite_number(where, "striker_velocity", striker_velocity, unit="m/s", low=low, high=high,
+                             error=ExcitationError)
     if time is not None:
         checks.positive(where, "time", time, unit="s", allow_zero=True, error=ExcitationError)
 

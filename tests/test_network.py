@@ -155,7 +155,8 @@ def test_exit_unreachable_from_every_source_is_refused():
 def test_non_positive_amplitude_or_striker_velocity_is_refused(key, value):
     G = straight()
     G.nodes["s"][key] = value
-    with pytest.raises(ExcitationError, match=rf"source 's': {key} must be a finite number > 0"):
+    valid = r"> 0 \(N\)" if key == "amplitude" else r"in \[1e-100, 1e100\] \(m/s\)"
+    with pytest.raises(ExcitationError, match=rf"source 's': {key} must be a finite number {valid}, got"):
         validate(G)
 
 
