@@ -120,6 +120,8 @@ def _dem_options(q, *, out: bool):
     q.add_argument("--exit", choices=("free", "sensor", "extend"), default="free",
                    help="free end, sensor wall, or 5 extension beads at every exit")
     q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.add_argument("--force", action="store_true",
+                   help="run even above the DEM's bead-step budget (simulate's max_bead_steps, 1e10 by default)")
     if out:
         q.add_argument("--out", metavar="FILE.nc", help="write the result to a netCDF file")
 
@@ -129,9 +131,21 @@ def _add_dem_parsers(sub):
     _dem_options(sub.add_parser("compare", help="analytic pass against the DEM, exit by exit"), out=False)
 
 
+LONG_RUN_S = 10.0
+"""A DEM run estimated to take longer than this (s) prints its estimate on stderr before it starts."""
+
+
+def _announce(estimate) -> None:
+    if estimate.seconds >= LONG_RUN_S:
+        print(f"{PROG}: DEM run of {estimate.describe()}", file=sys.stderr, flush=True)
+
+
 def _simulate_args(args) -> dict:
+    from .dem.simulate import DEFAULT_MAX_BEAD_STEPS
+
     return {"mode": args.mode, "integrator": args.integrator, "dt": args.dt, "source": args.source,
-            "exit": args.exit, "striker_velocity": args.striker_velocity, "amplitude": args.amplitude}
+            "exit": args.exit, "striker_velocity": args.striker_velocity, "amplitude": args.amplitude,
+            "max_bead_steps": None if args.force else DEFAULT_MAX_BEAD_STEPS, "on_estimate": _announce}
 
 
 def format_dem(G: nx.DiGraph, result) -> str:
@@ -155,6 +169,10 @@ def _run_dem(args) -> int:
     from .compare import cross_validate, format_comparison
     from .dem import simulate
 
+    if getattr(args, "out", None):
+        from .dem.io import check_output_path
+
+        check_output_path(args.out)  # before the run: a bad --out must not cost a whole run
     G = load_scene(args.scene)
     if args.command == "compare":
         cv = cross_validate(G, **_simulate_args(args))
@@ -164,8 +182,6 @@ def _run_dem(args) -> int:
             print(f"scene: {G.graph.get('name', 'scene')}")
             print(format_comparison(cv))
         return 0
-    if args.out and not args.out.lower().endswith(".nc"):
-        raise _UsageError(f"--out {args.out}: give a netCDF file name ending in .nc")
     result = simulate(G, **_simulate_args(args))
     if args.out:
         result.write(args.out)

@@ -19,6 +19,8 @@ import networkx as nx
 
 from .dem.analysis import chain_amplitude, exit_amplitude
 from .dem import DemResult, simulate
+from .dem.result import NO_PULSE
+from .jsonsafe import finite_or_none
 from .propagation import Propagation, propagate
 
 __all__ = ["CrossValidation", "cross_validate", "format_comparison"]
@@ -54,11 +56,30 @@ class CrossValidation:
                    default=math.nan)
 
     def to_dict(self) -> dict:
-        clean = lambda rows: [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)  # noqa: E731
-                               for k, v in r.items()} for r in rows]
-        return {"exits": clean(self.exits), "chains": clean(self.chains),
+        """The JSON document of ``granular-graph compare --json``: a value that is missing (no
+        DEM pulse detected, so no error either) is null, and its row says why in ``reason``."""
+        return {"exits": [_clean(r) for r in self.exits], "chains": [_clean(r) for r in self.chains],
                 "dem": {"steps": self.dem.steps, "dt": self.dem.dt, "mode": self.dem.model.mode,
                         "integrator": self.dem.integrator, "wall_time_s": self.dem.wall_time_s}}
+
+
+def _clean(row: dict) -> dict:
+    """A row with its non-finite values as None and a ``reason`` naming them."""
+    out = {k: (finite_or_none(v) if isinstance(v, float) else v) for k, v in row.items()}
+    missing = [k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)]
+    if missing:
+        why = (NO_PULSE if any(k.endswith("_dem") for k in missing)
+               else "the analytic value is zero or not finite")
+        out["reason"] = f"{', '.join(missing)}: {why}"
+    return out
+
+
+def _pct(x) -> str:
+    return f"{100 * x:+.2f}%" if math.isfinite(x) else "-"
+
+
+def _num(x, fmt: str, scale: float = 1.0) -> str:
+    return format(x * scale, fmt) if math.isfinite(x) else "-"
 
 
 def cross_validate(G: nx.DiGraph, *, dem: DemResult | None = None, leading_only: bool = True,
@@ -96,7 +117,7 @@ def cross_validate(G: nx.DiGraph, *, dem: DemResult | None = None, leading_only:
     for row in analytic.exits:
         a_dem = exit_amplitude(dem, row.node)
         t_dem = dem.node_peak(row.node)[1] - t0
-        exits.append({"node": str(row.node), "r": row.r, "amplitude_analytic": row.amplitude,
+        exits.append({"node": str(row.node), "r": finite_or_none(row.r), "amplitude_analytic": row.amplitude,
                       "amplitude_dem": a_dem, "amplitude_rel_error": _rel(row.amplitude, a_dem),
                       "time_analytic": row.time, "time_dem": t_dem, "time_rel_error": _rel(row.time, t_dem)})
     chains = []
@@ -114,10 +135,11 @@ def format_comparison(cv: CrossValidation) -> str:
     """The exits table of a cross-validation as aligned text."""
     rows = [("node", "r", "F_analytic_N", "F_dem_N", "err_F", "t_analytic_us", "t_dem_us", "err_t")]
     for r in cv.exits:
-        rows.append((r["node"], "-" if r["r"] is None else f"{r['r']:.4g}", f"{r['amplitude_analytic']:.5g}",
-                     f"{r['amplitude_dem']:.5g}", f"{100 * r['amplitude_rel_error']:+.2f}%",
-                     f"{r['time_analytic'] * 1e6:.2f}", f"{r['time_dem'] * 1e6:.2f}",
-                     f"{100 * r['time_rel_error']:+.2f}%"))
+        r_ = finite_or_none(r["r"])
+        rows.append((r["node"], "-" if r_ is None else f"{r_:.4g}", _num(r["amplitude_analytic"], ".5g"),
+                     _num(r["amplitude_dem"], ".5g"), _pct(r["amplitude_rel_error"]),
+                     _num(r["time_analytic"], ".2f", 1e6), _num(r["time_dem"], ".2f", 1e6),
+                     _pct(r["time_rel_error"])))
     widths = [max(len(x[i]) for x in rows) for i in range(len(rows[0]))]
     d = cv.dem
     head = (f"DEM: {d.model.mode}, {d.integrator}, dt = {d.dt:.3g} s, {d.steps} steps, {d.model.n_beads} beads, "

@@ -22,6 +22,9 @@ __all__ = [
     "MaterialError",
     "SceneError",
     "UnsupportedJunctionError",
+    "DemOptionError",
+    "RunCostError",
+    "OutputFileError",
 ]
 
 
@@ -80,3 +83,15 @@ class SceneError(GranularGraphError):
 class UnsupportedJunctionError(GranularGraphError):
     """A junction the quasi-particle collision cannot model (a split branch that would
     receive no impulse)."""
+
+
+class DemOptionError(GranularGraphError):
+    """A DEM option (``safety``, ``dt``, ``t_end``, ``probe_stride``, ``wall``, ...) is not valid."""
+
+
+class RunCostError(DemOptionError):
+    """A DEM run would take more bead-steps than its budget (``max_bead_steps``; the CLI's ``--force``)."""
+
+
+class OutputFileError(GranularGraphError):
+    """An output file cannot be written where it was asked for (missing folder, not writable, not a file)."""

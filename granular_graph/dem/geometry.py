@@ -43,19 +43,96 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .. import checks
 from ..contact import HERTZ, bead_bead_stiffness, bead_wall_stiffness
-from ..errors import GranularGraphError, SourceError
-from ..excitation import resolve_source
-from ..materials import VEROCLEAR, Bead, Material
+from ..errors import DemOptionError, ExcitationError, GeometryError, GranularGraphError, MaterialError, SourceError
+from ..excitation import resolve_source, striker_velocity_for
+from ..materials import MATERIALS, VEROCLEAR, Bead, Material, get_material
 from ..network import NODE_KINDS, OVERLAP_RTOL, check_excitation, check_overlaps, describe_bead, validated_layout
+from ..solitary import striker_amplitude
 from .kernels import Channels, Contacts, Walls
-from .wave import discrete_wave_profile
+from .wave import CONTACT_TIME_FACTOR, contact_time, discrete_wave_profile
 
-__all__ = ["DemModel", "build_model", "MODES", "SOURCES", "EXITS"]
+__all__ = ["DemModel", "build_model", "amplitude_range", "MODES", "SOURCES", "EXITS", "MIN_AMPLITUDE",
+           "MAX_SOUND_SPEED_FRACTION"]
 
 MODES = ("3d", "2d")
 SOURCES = ("striker", "inject")
 EXITS = ("free", "sensor", "extend")
+
+MIN_AMPLITUDE = 1e-100
+"""N: the weakest incident pulse the DEM takes.  A Hertz chain is scale-invariant (overlaps ~ F^(2/3),
+times ~ F^(-1/6)) and the runs reproduce that to 1e-12 down to 1e-150 N; far below, energies
+(~ F^(5/3)) and the contact time underflow (1e-300 N ran into a division by zero)."""
+MAX_SOUND_SPEED_FRACTION = 0.01
+"""The fastest striker the DEM takes, as a fraction of the beads' bar sound speed sqrt(E / rho).  The
+Hertz contact is quasi-static: it ignores the elastic waves an impact sends into the beads, which carry
+off about 1.04 (v/c)^(3/5) of its energy (Hunter 1957; Johnson, Contact Mechanics, sec. 11.4), 6.6 % at
+1 % of c.  For the seed's steel beads: 50.6 m/s, an incident pulse of 1.47e4 N."""
+_POSITION_RESOLUTION = 1e-6
+"""A striker's start coordinate must resolve its contact's peak overlap to this fraction (float64 round-off)."""
+
+
+def amplitude_range(bead: Bead) -> tuple[float, float]:
+    """The incident amplitudes (N) the DEM takes on chains of ``bead``: from :data:`MIN_AMPLITUDE`
+    to the pulse of a striker at :data:`MAX_SOUND_SPEED_FRACTION` of the beads' sound speed.
+
+    Examples
+    --------
+    >>> from granular_graph.materials import DEFAULT_BEAD
+    >>> [float(f"{f:.3g}") for f in amplitude_range(DEFAULT_BEAD)]
+    [1e-100, 14700.0]
+    """
+    return MIN_AMPLITUDE, float(striker_amplitude(bead, MAX_SOUND_SPEED_FRACTION * _sound_speed(bead)))
+
+
+def _sound_speed(bead: Bead) -> float:
+    return math.sqrt(bead.material.youngs_modulus / bead.material.density)
+
+
+def _check_dem_excitation(s, bead: Bead, exc) -> None:
+    """Refuse a source pulse the DEM cannot resolve (underflow) or the Hertz law cannot describe."""
+    lo, hi = amplitude_range(bead)
+    if lo <= exc.amplitude <= hi:
+        return
+    given = (f"amplitude {exc.amplitude:.3g} N" if exc.given == "amplitude"
+             else f"striker velocity {exc.striker_velocity:.3g} m/s")
+    why = (f"above {100 * MAX_SOUND_SPEED_FRACTION:g} % of the beads' sound speed ({_sound_speed(bead):.4g} m/s) "
+           "the Hertz contact ignores the elastic waves that carry off several % of an impact's energy"
+           if exc.amplitude > hi else f"below {lo:g} N the DEM's forces and energies underflow")
+    raise ExcitationError(
+        f"source {s!r}: {given} is outside the DEM's range for {bead.material.name} beads of D = {bead.diameter:g} m: "
+        f"amplitude {lo:g} to {hi:.4g} N (striker velocity {striker_velocity_for(bead, lo):.3g} to "
+        f"{striker_velocity_for(bead, hi):.4g} m/s); {why}"
+    )
+
+
+def _check_flight(s, bead: Bead, source_bead: Bead, exc, start: float) -> None:
+    """Refuse a source ``time`` whose free flight puts the striker where float64 cannot resolve its contact."""
+    v = exc.striker_velocity
+    mu = bead.mass * source_bead.mass / (bead.mass + source_bead.mass)
+    delta = contact_time(mu, bead_bead_stiffness(bead, source_bead), v) * v / CONTACT_TIME_FACTOR
+    limit = _POSITION_RESOLUTION * delta / np.finfo(float).eps
+    if start + v * exc.time > limit:
+        raise ExcitationError(
+            f"source {s!r}: time = {exc.time:.3g} s puts its striker {v * exc.time:.3g} m back (free flight at "
+            f"{v:.3g} m/s), too far for float64 positions to resolve its contact overlap of {delta:.3g} m; "
+            f"give time <= {max(0.0, limit - start) / v:.3g} s"
+        )
+
+
+def _material(key: str, value, optional: bool = False):
+    """A Material from a Material or a preset name (``wall="veroclear"``)."""
+    if isinstance(value, Material) or (optional and value is None):
+        return value
+    if isinstance(value, str):
+        try:
+            return get_material(value)
+        except MaterialError:
+            pass
+    raise DemOptionError(
+        f"{key} must be a Material or a preset name ({', '.join(sorted(MATERIALS))}), got {value!r}"
+    )
 
 
 @dataclass(frozen=True)
@@ -241,9 +318,14 @@ def build_model(
         raise GranularGraphError(f"source must be one of {', '.join(SOURCES)}, got {source!r}")
     if exit not in EXITS:
         raise GranularGraphError(f"exit must be one of {', '.join(EXITS)}, got {exit!r}")
-    if not isinstance(extension_beads, int) or extension_beads < 0:
-        raise GranularGraphError(f"extension_beads must be an integer >= 0, got {extension_beads!r}")
+    checks.integer("", "extension_beads", extension_beads, low=0, error=DemOptionError)
     check_excitation("DEM", amplitude=amplitude, striker_velocity=striker_velocity)
+    wall = _material("wall", wall)
+    sensor = _material("sensor", sensor, optional=True)
+    if not isinstance(corner_backing, bool):
+        raise DemOptionError(f"corner_backing must be True or False, got {corner_backing!r}")
+    checks.finite_number("", "contact_gap", contact_gap, unit="bead diameters", low=0.0, high=1.0,
+                         inclusive=(True, False), error=DemOptionError)
     L = validated_layout(G)
     B = _Beads()
     node_bead, chain_beads = {}, {}
@@ -285,8 +367,11 @@ def build_model(
         r_s = L.node_bead[s].radius
         exc = resolve_source(bead, data.get("amplitude"), data.get("striker_velocity"), data.get("time", 0.0),
                              amplitude=amplitude, striker_velocity=striker_velocity)
+        _check_dem_excitation(s, bead, exc)
         if source == "striker":
             v = exc.striker_velocity
+            if exc.time:
+                _check_flight(s, bead, L.node_bead[s], exc, math.hypot(*L.pos[s]))
             # A source's `time` is a free flight: the striker starts v * time further back.
             back = r_s + bead.radius + v * exc.time
             xy = (L.pos[s][0] - t[0] * back, L.pos[s][1] - t[1] * back)
@@ -340,9 +425,13 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
     mass = np.array([b.mass for b in beads])
     model_labels = tuple(B.label)
     pairs = {tuple(sorted(p)) for p in topo_pairs}
-    tree = cKDTree(pos)
     r_max = radius.max()
-    for i, j in tree.query_pairs(2.0 * r_max * (1.0 + contact_gap)):
+    try:
+        near = cKDTree(pos).query_pairs(2.0 * r_max * (1.0 + contact_gap))
+    except ValueError:  # coordinates so large that the search's distances overflow
+        raise GeometryError(f"bead positions reach {np.abs(pos).max():.3g} m: too far from the origin to "
+                            "search for contacts; move the scene near the origin") from None
+    for i, j in near:
         gap = np.linalg.norm(pos[i] - pos[j]) - radius[i] - radius[j]
         if gap <= contact_gap * 2.0 * min(radius[i], radius[j]):
             pairs.add((i, j))

@@ -2,22 +2,34 @@
 
 Layout: dimensions ``bead``, ``probe``, ``sample``, ``energy_sample``; variables
 ``peak_force`` (N) and ``peak_time`` (s) per bead (NaN where no pulse was
-detected), ``bead_x``/``bead_y`` (m), ``bead_label`` (text), ``probe_bead``,
+detected), ``bead_x``/``bead_y`` (m), ``bead_label`` (text: UTF-8 bytes padded
+with NUL, so any node id is written as itself), ``probe_bead``,
 ``probe_time`` (s), ``probe_force`` (N, sample x probe), ``energy_time`` (s),
 ``energy`` (J); global attributes ``dt``, ``steps``, ``t_end``,
-``integrator``, ``wall_time_s``, ``bead_steps_per_s``, ``dem_mode`` (3d or 2d).
+``integrator``, ``wall_time_s``, ``bead_steps_per_s``, ``dem_mode`` (3d or 2d),
+``label_encoding`` (utf-8).
+
+A file is never left half written: :func:`write_netcdf` writes a temporary
+file beside the target and renames it over the target (``os.replace``) only
+once it is complete, so a failure leaves the old file (or none).
+:func:`check_output_path` refuses a path that cannot be written (wrong suffix,
+a folder, a missing or read-only folder, not a regular file) before any run.
 """
 
 from __future__ import annotations
 
+import os
+import uuid
 from pathlib import Path
 
 import numpy as np
 from scipy.io import netcdf_file
 
-from ..errors import GranularGraphError
+from ..errors import OutputFileError
 
-__all__ = ["write_netcdf", "read_netcdf"]
+__all__ = ["write_netcdf", "read_netcdf", "check_output_path", "SUFFIXES"]
+
+SUFFIXES = (".nc", ".cdf", ".netcdf")
 
 
 def _label(lab) -> str:
@@ -28,18 +40,64 @@ def _label(lab) -> str:
     return " ".join(str(x) for x in lab)
 
 
-def write_netcdf(result, path) -> None:
-    """Write ``result`` (a DemResult) to ``path`` (.nc)."""
+def _encode(labels) -> np.ndarray:
+    """Labels as a (n, width) array of single UTF-8 bytes, NUL-padded (netCDF classic 'char')."""
+    raw = [s.encode("utf-8") for s in labels]
+    width = max([1, *(len(b) for b in raw)])
+    out = np.zeros((len(raw), width), dtype="S1")
+    for i, b in enumerate(raw):
+        out[i, :len(b)] = np.frombuffer(b, dtype="S1")
+    return out
+
+
+def check_output_path(path) -> Path:
+    """``path`` as a Path if a netCDF result can be written there; else an :class:`OutputFileError`.
+
+    Examples
+    --------
+    >>> check_output_path("run.txt")
+    Traceback (most recent call last):
+    ...
+    granular_graph.errors.OutputFileError: --out run.txt: give a netCDF file name ending in .nc
+    """
     p = Path(path)
-    if p.suffix.lower() not in (".nc", ".cdf", ".netcdf"):
-        raise GranularGraphError(f"--out {path}: give a netCDF file name ending in .nc")
-    labels = [_label(lab) for lab in result.model.labels]
-    width = max(1, max(len(s) for s in labels))
+    if p.suffix.lower() not in SUFFIXES:
+        raise OutputFileError(f"--out {path}: give a netCDF file name ending in .nc")
+    if p.is_dir():
+        raise OutputFileError(f"--out {path}: is a folder; give a file name ending in .nc")
+    if p.exists() and not p.is_file():
+        raise OutputFileError(f"--out {path}: exists and is not a regular file; give a new file name")
+    folder = p.parent
+    if not folder.is_dir():
+        raise OutputFileError(f"--out {path}: the folder {str(folder)!r} does not exist; create it first")
+    probe = folder / f".{p.name}.{uuid.uuid4().hex}.check"
     try:
-        f = netcdf_file(str(p), "w", version=2)
+        with open(probe, "xb"):
+            pass
+        probe.unlink()
     except OSError as exc:
-        raise GranularGraphError(f"--out {path}: {exc.strerror or exc}") from None
-    with f:
+        raise OutputFileError(f"--out {path}: cannot write in {str(folder)!r} ({exc.strerror or exc})") from None
+    return p
+
+
+def write_netcdf(result, path) -> None:
+    """Write ``result`` (a DemResult) to ``path`` (.nc), atomically (module docstring)."""
+    p = check_output_path(path)
+    tmp = p.parent / f".{p.name}.{uuid.uuid4().hex}.tmp"
+    try:
+        _write(result, tmp)
+        os.replace(tmp, p)
+    except OSError as exc:
+        raise OutputFileError(f"--out {path}: {exc.strerror or exc}") from None
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _write(result, path: Path) -> None:
+    labels = _encode([_label(lab) for lab in result.model.labels])
+    width = labels.shape[1]
+    with netcdf_file(str(path), "w", version=2) as f:
         n = result.model.n_beads
         f.createDimension("bead", n)
         f.createDimension("label_len", width)
@@ -52,7 +110,7 @@ def write_netcdf(result, path) -> None:
             var[:] = data
             var.units = unit
         lab = f.createVariable("bead_label", "c", ("bead", "label_len"))
-        lab[:] = np.array([list(s.ljust(width)) for s in labels], dtype="S1")
+        lab[:] = labels
         pb = f.createVariable("probe_bead", "i", ("probe",))
         pb[:] = result.probe_beads if len(result.probe_beads) else [-1]
         pt = f.createVariable("probe_time", "d", ("sample",))
@@ -77,12 +135,16 @@ def write_netcdf(result, path) -> None:
         f.integrator = result.integrator
         f.wall_time_s = result.wall_time_s
         f.bead_steps_per_s = result.bead_steps_per_s
+        f.label_encoding = "utf-8"
 
 
 def read_netcdf(path) -> dict:
     """Read a file written by :func:`write_netcdf` back into a dict of arrays and attributes."""
     with netcdf_file(str(path), "r", mmap=False) as f:
         out = {k: np.array(v[:]) for k, v in f.variables.items() if k != "bead_label"}
-        out["bead_label"] = [b"".join(row).decode().rstrip() for row in f.variables["bead_label"][:]]
-        out.update({k: (v.decode() if isinstance(v, bytes) else v) for k, v in f._attributes.items()})
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f._attributes.items()}
+        rows = [b"".join(row).rstrip(b"\0").decode("utf-8") for row in f.variables["bead_label"][:]]
+        # files written before labels were NUL-padded UTF-8 padded them with spaces
+        out["bead_label"] = rows if attrs.get("label_encoding") == "utf-8" else [r.rstrip() for r in rows]
+        out.update(attrs)
     return out

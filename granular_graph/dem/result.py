@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
+from ..jsonsafe import finite_or_none
 from .geometry import DemModel
 
 __all__ = ["DemResult"]
@@ -100,9 +101,10 @@ class DemResult:
         rows = []
         for n, data in self.graph.nodes(data=True):
             if data["kind"] == "exit":
-                rows.append({"node": str(n), "pos": [float(c) for c in data["pos"]], "r": data.get("r"),
-                             "amplitude": _finite(exit_amplitude(self, n)),
-                             "time": _finite(self.node_peak(n)[1])})
+                row = {"node": str(n), "pos": [float(c) for c in data["pos"]], "r": finite_or_none(data.get("r")),
+                       "amplitude": finite_or_none(exit_amplitude(self, n)),
+                       "time": finite_or_none(self.node_peak(n)[1])}
+                rows.append(_with_reason(row, ("amplitude", "time")))
         return rows
 
     def chains_table(self) -> list[dict]:
@@ -116,8 +118,9 @@ class DemResult:
                 first, last = self.peak_time[idx[0]], self.peak_time[idx[-1]]
             else:
                 first, last = self.node_peak(u)[1], self.node_peak(v)[1]
-            rows.append({"u": str(u), "v": str(v), "amplitude": _finite(chain_amplitude(self, u, v)),
-                         "t_first": _finite(first), "t_last": _finite(last)})
+            row = {"u": str(u), "v": str(v), "amplitude": finite_or_none(chain_amplitude(self, u, v)),
+                   "t_first": finite_or_none(first), "t_last": finite_or_none(last)}
+            rows.append(_with_reason(row, ("amplitude", "t_first", "t_last")))
         return rows
 
     def to_dict(self) -> dict:
@@ -125,12 +128,13 @@ class DemResult:
         return {
             "exits": self.exits_table(),
             "chains": self.chains_table(),
-            "energy": {"initial": float(self.energy[0]), "max_relative_drift": self.max_relative_energy_drift},
+            "energy": {"initial": finite_or_none(self.energy[0]),
+                       "max_relative_drift": finite_or_none(self.max_relative_energy_drift)},
             "steps": self.steps,
             "dt": self.dt,
             "beads": self.model.n_beads,
             "wall_time_s": self.wall_time_s,
-            "bead_steps_per_s": self.bead_steps_per_s,
+            "bead_steps_per_s": finite_or_none(self.bead_steps_per_s),
             "mode": self.model.mode,
             "integrator": self.integrator,
             "t_end": self.t_end,
@@ -149,6 +153,13 @@ class DemResult:
                          if k == "source"))
 
 
-def _finite(x):
-    x = float(x)
-    return x if math.isfinite(x) else None
+NO_PULSE = "no leading pulse crossed the detection threshold here before t_end"
+"""The ``reason`` of a null DEM amplitude or time in :meth:`DemResult.exits_table` / ``chains_table``."""
+
+
+def _with_reason(row: dict, fields) -> dict:
+    """``row`` with a ``reason`` field when one of ``fields`` is null (no pulse was detected)."""
+    missing = [k for k in fields if row[k] is None]
+    if missing:
+        row["reason"] = f"{', '.join(missing)}: {NO_PULSE}"
+    return row

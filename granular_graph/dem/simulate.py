@@ -54,6 +54,23 @@ End time
     The estimated (or analytic) arrival time at the slowest exit (plus the
     extension beads and the injection offset), times 1.1, plus three pulse
     durations there.
+
+Cost
+    Before it integrates, a run knows its size: ``steps x beads`` bead-steps,
+    and about :data:`SECONDS_PER_BEAD_STEP` each (measured: ~10 ns with velocity
+    Verlet, four force evaluations with RK4).  A run above ``max_bead_steps``
+    (default :data:`DEFAULT_MAX_BEAD_STEPS`, about two minutes) is refused with
+    its estimate and what made it long (a small ``dt``, a long ``t_end``); pass
+    ``max_bead_steps=None`` (the CLI's ``--force``) to run it anyway.
+    ``on_estimate`` receives the :class:`RunEstimate` before the run starts
+    (the CLI prints it for long runs).  A probe record above
+    :data:`MAX_RECORD_BYTES` is refused whatever the budget.
+
+Options are checked before anything is built: ``safety`` is a finite number
+>= 10 (the dt <= t_c / 10 rule), ``dt`` and ``t_end`` finite numbers > 0,
+``probe_stride`` and ``energy_samples`` integers >= 1, ``threshold`` a finite
+number > 0; every refusal is one :class:`~granular_graph.errors.DemOptionError`
+line naming the option and what is valid.
 """
 
 from __future__ import annotations
@@ -61,12 +78,14 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 
+from .. import checks
 from ..contact import HERTZ
-from ..errors import GranularGraphError
+from ..errors import DemOptionError, GranularGraphError, RunCostError
 from ..excitation import resolve_excitation
 from ..materials import DEFAULT_BEAD, VEROCLEAR, Material
 from ..solitary import amplitude_from_energy, energy, peak_particle_velocity, pulse_duration, wave_speed
@@ -76,7 +95,8 @@ from .stepper import INTEGRATORS, Stepper, _widen
 from .wave import contact_time, discrete_wave_profile  # noqa: F401  (their old home; re-exported)
 
 __all__ = ["DemResult", "Stepper", "simulate", "contact_time", "discrete_wave_profile", "INTEGRATORS",
-           "JUNCTION_LOSS", "DETECTION_LOSS"]
+           "JUNCTION_LOSS", "DETECTION_LOSS", "RunEstimate", "DEFAULT_MAX_BEAD_STEPS", "SECONDS_PER_BEAD_STEP",
+           "MAX_RECORD_BYTES"]
 
 MIN_STEPS_PER_CONTACT = 10
 DEFAULT_SAFETY = 1000.0
@@ -84,6 +104,89 @@ JUNCTION_LOSS = 0.8
 """Allowance per junction passed for the amplitude a junction loses beyond an equal energy split (end time)."""
 DETECTION_LOSS = 0.5
 """The same allowance for the detection thresholds: lower, since a threshold must not exceed a weak pulse."""
+DEFAULT_MAX_BEAD_STEPS = 10**10
+"""The default budget of a run (``max_bead_steps=``): about 100 s of velocity Verlet at ~10 ns per
+bead-step.  The seed's long-branch N = 6 network in 3d takes 2.1e8, a 2000-bead chain 2.2e9."""
+SECONDS_PER_BEAD_STEP = {"verlet": 10e-9, "rk4": 40e-9}
+"""Measured wall time per bead-step (validation/benchmarks/dem_speed.py: ~10 ns with every bead awake;
+RK4 evaluates the forces four times), for the estimate a run prints before it starts."""
+MAX_RECORD_BYTES = 2**31
+"""The largest probe record a run allocates (2 GiB): raise ``probe_stride`` or record fewer probes."""
+_MAX_STEPS = 2**62  # the kernels count steps in int64
+
+
+@dataclass(frozen=True)
+class RunEstimate:
+    """The size of a DEM run before it starts: ``steps`` of ``dt`` (s) to ``t_end`` (s) over ``beads``.
+
+    Examples
+    --------
+    >>> e = RunEstimate(steps=20_000, beads=500, dt=3.7e-8, t_end=7.4e-4, integrator="verlet")
+    >>> e.bead_steps, round(e.seconds, 3)
+    (10000000, 0.1)
+    >>> e.describe()
+    '20000 steps x 500 beads = 1e+07 bead-steps (dt = 3.7e-08 s to t_end = 0.00074 s), about 0.1 s at ~10 ns per bead-step (verlet)'
+    """
+
+    steps: int
+    beads: int
+    dt: float
+    t_end: float
+    integrator: str
+
+    @property
+    def bead_steps(self) -> int:
+        return self.steps * self.beads
+
+    @property
+    def seconds(self) -> float:
+        """Estimated wall time (s)."""
+        return self.bead_steps * SECONDS_PER_BEAD_STEP[self.integrator]
+
+    def describe(self) -> str:
+        """The estimate in one line."""
+        steps = str(self.steps) if self.steps < 10**6 else f"{self.steps:.3g}"
+        return (f"{steps} steps x {self.beads} beads = {self.bead_steps:.3g} bead-steps "
+                f"(dt = {self.dt:.3g} s to t_end = {self.t_end:.3g} s), about {_duration(self.seconds)} at "
+                f"~{SECONDS_PER_BEAD_STEP[self.integrator] * 1e9:.0f} ns per bead-step ({self.integrator})")
+
+
+def _duration(seconds: float) -> str:
+    """A wall time in the unit a reader wants: 0.1 s, 12 min, 3.5 h, 40 days, 2e+06 years."""
+    for unit, size in (("years", 365.25 * 86400), ("days", 86400), ("h", 3600), ("min", 60)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.2g} s"
+
+
+def _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps) -> None:
+    """The run options' types and ranges (module docstring), before anything is built."""
+    checks.finite_number("", "safety", safety, unit=f"steps per contact: dt = t_c / safety <= t_c / "
+                         f"{MIN_STEPS_PER_CONTACT}", low=MIN_STEPS_PER_CONTACT, error=DemOptionError)
+    if dt is not None:
+        checks.positive("", "dt", dt, unit="s", error=DemOptionError)
+    if t_end is not None:
+        checks.positive("", "t_end", t_end, unit="s", error=DemOptionError)
+    if probe_stride is not None:
+        checks.integer("", "probe_stride", probe_stride, low=1, error=DemOptionError)
+    checks.integer("", "energy_samples", energy_samples, low=1, error=DemOptionError)
+    checks.positive("", "threshold", threshold, unit="fraction of the expected leading amplitude",
+                    error=DemOptionError)
+    if max_bead_steps is not None:
+        checks.positive("", "max_bead_steps", max_bead_steps, unit="None: no limit", error=DemOptionError)
+
+
+def _check_cost(ratio: float, n: int, dt: float, t_end: float, integrator: str, max_bead_steps, why: str):
+    """The run's :class:`RunEstimate` (``ratio`` = t_end / dt), or a :class:`RunCostError` above the budget."""
+    if not (ratio < _MAX_STEPS):
+        raise RunCostError(f"a DEM run of t_end / dt = {ratio:.3g} steps ({why}) cannot be run: "
+                           f"at most {_MAX_STEPS:.3g} steps")
+    steps = max(1, int(math.ceil(ratio * (1.0 - 1e-12))))  # t_end = k dt gives k steps, not k + 1
+    est = RunEstimate(steps=steps, beads=n, dt=float(dt), t_end=float(t_end), integrator=integrator)
+    if max_bead_steps is not None and est.bead_steps > max_bead_steps:
+        raise RunCostError(f"the DEM run would take {est.describe()}, above max_bead_steps = {max_bead_steps:.3g}"
+                           f"{f' ({why})' if why else ''}; pass max_bead_steps=None (the CLI's --force) to run it")
+    return est
 
 
 def simulate(
@@ -108,6 +211,8 @@ def simulate(
     threshold: float = 0.2,
     progress: bool | None = None,
     expected=None,
+    max_bead_steps: int | None = DEFAULT_MAX_BEAD_STEPS,
+    on_estimate=None,
 ) -> DemResult:
     """Simulate the scene ``G`` with the DEM.
 
@@ -139,6 +244,11 @@ def simulate(
         (:func:`~granular_graph.propagation.propagate`), when the caller has one:
         the thresholds, time step and end time then follow its leading pulses
         instead of the DEM's own estimate.
+    max_bead_steps : int or None
+        Refuse a run of more bead-steps (steps x beads) than this, with its
+        estimate (default :data:`DEFAULT_MAX_BEAD_STEPS`, about 100 s); None: no limit.
+    on_estimate : callable, optional
+        Called with the run's :class:`RunEstimate` just before it starts.
 
     Examples
     --------
@@ -150,6 +260,7 @@ def simulate(
     """
     if integrator not in INTEGRATORS:
         raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
+    _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps)
     model = build_model(G, mode=mode, wall=wall, source=source, striker_velocity=striker_velocity,
                         amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads,
                         corner_backing=corner_backing)
@@ -163,26 +274,43 @@ def simulate(
     v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
                  max(peak_particle_velocity(bead_of[i], est["ceiling"][i]) for i in range(n)))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
+    default_dt = tc / safety
+    why = []
     if dt is None:
-        dt = tc / safety
-    elif not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise GranularGraphError(f"dt must be a finite number > 0 (s), got {dt!r}")
+        dt = default_dt
     elif dt > tc / MIN_STEPS_PER_CONTACT:
         raise GranularGraphError(
             f"dt = {dt:.3g} s cannot resolve a contact: the shortest contact lasts {tc:.3g} s; "
             f"use dt <= {tc / MIN_STEPS_PER_CONTACT:.3g} s ({MIN_STEPS_PER_CONTACT} steps per contact)"
         )
+    elif dt < default_dt:
+        why.append(f"dt = {dt:.3g} s is {default_dt / dt:.3g} times below the default {default_dt:.3g} s")
     if t_end is None:
         t_end = est["t_end"]
-    elif not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
-        raise GranularGraphError(f"t_end must be a finite number > 0 (s), got {t_end!r}")
-    steps = max(1, int(math.ceil(t_end / dt * (1.0 - 1e-12))))  # t_end = k dt gives k steps, not k + 1
+    elif t_end > est["t_end"]:
+        why.append(f"t_end = {t_end:.3g} s is {t_end / est['t_end']:.3g} times the default {est['t_end']:.3g} s")
+    if safety > DEFAULT_SAFETY and dt == default_dt:
+        why.append(f"safety = {safety:g} steps per contact (default {DEFAULT_SAFETY:g})")
+    if not why and t_end > 1e3 * tc:
+        why.append(f"t_end = {t_end:.3g} s is {t_end / tc:.3g} contact times (a source's late start, long chains?)")
+    estimate = _check_cost(float(t_end) / float(dt), model.n_beads, dt, t_end, integrator, max_bead_steps,
+                           "; ".join(why))
+    steps = estimate.steps
     probe_idx = _probe_beads(G, model, probes)
     if probe_stride is None:
         typical = est["typical"]
         tau = min(pulse_duration(bead_of[i], typical[i]) for i in probe_idx) if len(probe_idx) else t_end
         probe_stride = max(1, int(tau / dt / 20))
+    record = (steps // probe_stride) * len(probe_idx) * 8
+    if record > MAX_RECORD_BYTES:
+        raise DemOptionError(
+            f"the probe record would take {record / 2**30:.3g} GiB ({steps // probe_stride} samples x "
+            f"{len(probe_idx)} probes), above {MAX_RECORD_BYTES / 2**30:g} GiB; give probe_stride >= "
+            f"{math.ceil(steps * len(probe_idx) * 8 / MAX_RECORD_BYTES)} or record fewer probes"
+        )
     energy_stride = max(1, steps // max(1, energy_samples))
+    if on_estimate is not None:
+        on_estimate(estimate)
     stepper = Stepper(model, dt, integrator=integrator, thresholds=threshold * est["detect"], probes=probe_idx,
                       probe_stride=probe_stride, probe_capacity=steps // probe_stride if len(probe_idx) else 0,
                       energy_stride=energy_stride, energy_capacity=steps // energy_stride + 1)
