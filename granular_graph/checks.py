@@ -68,11 +68,10 @@ def is_integer(value) -> bool:
 
 def _fmt(x) -> str:
     """A bound as a reader types it: ``1e5``, ``1e-6``, ``0.5``, ``90``."""
-    s = f"{x:g}"
-    if "e" in s:
-        mantissa, exponent = s.split("e")
-        s = f"{mantissa}e{int(exponent)}"
-    return s
+    mantissa, exponent = f"{x:.12e}".split("e")
+    if -3 <= int(exponent) < 3:
+        return f"{x:.12g}"
+    return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
 
 
 def describe_range(low=None, high=None, inclusive=(True, True)) -> str:
@@ -191,7 +190,7 @@ def name(where: str, key: str, value, *, error=GranularGraphError) -> str:
     granular_graph.errors.GranularGraphError: material: name must be a string, got ['steel'] (list)
     """
     if not isinstance(value, str):
-        raise error(f"{_prefix(where)}{key} must be a string, {_got(value)}")
+        raise error(f"{_prefix(where)}{key} must be a string, {_got(value, lambda v: False)}")
     return value
 
 
