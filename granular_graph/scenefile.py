@@ -32,13 +32,93 @@ from .errors import GranularGraphError, SceneError
 from .materials import DEFAULT_BEAD, Bead, Material, get_material
 from .network import check_excitation, sources, validate
 
-__all__ = ["from_spec", "load_scene", "load_sweep"]
+__all__ = ["from_spec", "load_scene", "load_sweep", "read_toml", "MAX_FILE_BYTES", "MAX_DEPTH"]
+
+MAX_FILE_BYTES = 32 * 2**20
+"""Largest scene or sweep file read (bytes): a generated explicit network of 100,000 nodes is
+about 10 MB; the cap keeps ``/dev/zero`` or a mistyped log file from being read without end."""
+
+MAX_DEPTH = 32
+"""Deepest nesting of tables and arrays a scene or sweep file may have (a scene needs 4)."""
 
 _TOP_KEYS = ("network", "nodes", "edges", "bead", "source")
 _SOURCE_KEYS = ("amplitude", "striker_velocity", "time")
 _NODE_KEYS = ("id", "kind", "pos", "r") + _SOURCE_KEYS
 _EDGE_KEYS = ("u", "v", "n_beads", "bead")
 _MATERIAL_KEYS = ("name", "density", "youngs_modulus", "poisson_ratio", "source")
+
+
+def read_toml(path: str | Path, what: str = "scene file") -> dict:
+    """The TOML document of a scene or sweep file, every way it can fail as one :class:`SceneError` line.
+
+    At most :data:`MAX_FILE_BYTES` are read (a device or a pipe never runs on without end); the
+    text must be UTF-8 (a UTF-8 byte-order mark is allowed, UTF-16 and binary files are refused
+    by name) and nested at most :data:`MAX_DEPTH` deep.
+
+    Examples
+    --------
+    >>> read_toml("examples/none.toml")
+    Traceback (most recent call last):
+    ...
+    granular_graph.errors.SceneError: scene file 'examples/none.toml': No such file or directory
+    """
+    p = Path(path)
+    name = f"{what} {str(p)!r}"
+    try:
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise SceneError(f"{name}: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise SceneError(f"{name} is larger than {MAX_FILE_BYTES // 2**20} MiB; a {what} is TOML text "
+                         "(not a device or a data file)")
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise SceneError(f"{name} is UTF-16 encoded; save it as UTF-8")
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]  # a UTF-8 byte-order mark, as some editors write
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{name} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+                         f"a {what} is TOML text") from None
+    if "\x00" in text:
+        raise SceneError(f"{name} holds NUL bytes (a binary file?); a {what} is TOML text")
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{name} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(f"{name} is nested too deeply (more than {MAX_DEPTH} levels of arrays or tables)") from None
+    _check_depth(name, doc)
+    return doc
+
+
+def _check_depth(name: str, doc) -> None:
+    """Refuse documents nested deeper than :data:`MAX_DEPTH` (an iterative walk: no recursion)."""
+    stack = [(doc, 0)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise SceneError(f"{name} is nested too deeply (more than {MAX_DEPTH} levels of arrays or tables)")
+        if isinstance(value, dict):
+            stack.extend((v, depth + 1) for v in value.values())
+        elif isinstance(value, list):
+            stack.extend((v, depth + 1) for v in value)
+
+
+def _name(where: str, value, valid=None) -> str:
+    """A name (a string) read from a file: a list or a table gives one line, not a TypeError."""
+    if not isinstance(value, str):
+        extra = f"; valid: {', '.join(valid)}" if valid else ""
+        raise SceneError(f"{where} must be a string, got {value!r}{extra}")
+    return value
+
+
+def _node_id(where: str, value):
+    """A node id: a string (or an integer); a list, table, float or bool is refused."""
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise SceneError(f"{where} must be a string, got {value!r}")
+    return value
 
 
 def _table(where: str, value) -> dict:
@@ -72,7 +152,7 @@ def _from_builder(spec: dict, bead: Bead | None) -> nx.DiGraph:
     net = _table("network", spec)
     if "builder" not in net:
         raise SceneError(f"network.builder is missing; valid builders: {', '.join(BUILDERS)}")
-    name = net["builder"]
+    name = _name("network.builder", net["builder"], BUILDERS)
     if name not in BUILDERS:
         raise SceneError(f"network.builder = {name!r} is unknown; valid builders: {', '.join(BUILDERS)}")
     builder = BUILDERS[name]
@@ -99,6 +179,7 @@ def _from_lists(spec: dict, bead: Bead | None) -> nx.DiGraph:
         for key in ("id", "kind", "pos"):
             if key not in node:
                 raise SceneError(f"{where}.{key} is missing")
+        _node_id(f"{where}.id", node["id"])
         if node["id"] in G:
             raise SceneError(f"{where}.id = {node['id']!r} is used twice")
         attrs = {k: v for k, v in node.items() if k != "id"}
@@ -116,7 +197,7 @@ def _from_lists(spec: dict, bead: Bead | None) -> nx.DiGraph:
             if key not in edge:
                 raise SceneError(f"{where}.{key} is missing")
         for key in ("u", "v"):
-            if edge[key] not in G:
+            if _node_id(f"{where}.{key}", edge[key]) not in G:
                 raise SceneError(f"{where}.{key} = {edge[key]!r} is not the id of any node")
         if G.has_edge(edge["u"], edge["v"]):
             raise SceneError(f"{where}: chain {edge['u']!r} -> {edge['v']!r} is given twice")
@@ -177,9 +258,15 @@ def from_spec(spec: dict[str, Any]) -> nx.DiGraph:
             raise SceneError(str(exc)) from None
         for s in sources(G):
             data = G.nodes[s]
-            if not any(k in data for k in ("amplitude", "striker_velocity")):
-                data.update({k: v for k, v in src.items() if k != "time"})
-            if "time" in src and "time" not in data:
+            # A builder's sources carry no excitation of their own (and time = 0 as a default),
+            # so [source] applies to all of them; a listed [[nodes]] source keeps what it sets.
+            if has_net or not any(k in data for k in ("amplitude", "striker_velocity")):
+                for k in ("amplitude", "striker_velocity"):
+                    if k in src:
+                        data.pop("amplitude", None)
+                        data.pop("striker_velocity", None)
+                        data[k] = src[k]
+            if "time" in src and (has_net or "time" not in data):
                 data["time"] = src["time"]
     return G
 
@@ -193,14 +280,7 @@ def load_scene(path: str | Path) -> nx.DiGraph:
         If the file is missing or unreadable, is not valid TOML, or has a bad key.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SceneError(f"scene file {str(p)!r}: {exc.strerror or exc}") from None
-    try:
-        spec = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"scene file {str(p)!r} is not valid TOML: {exc}") from None
+    spec = read_toml(p, "scene file")
     try:
         G = from_spec(spec)
     except SceneError as exc:
@@ -223,35 +303,37 @@ def load_sweep(path: str | Path) -> tuple[dict, dict | list, str]:
     from .screening import OBJECTIVES, grid_values
 
     p = Path(path)
-    try:
-        spec = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise SceneError(f"sweep file {str(p)!r}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+    where = f"sweep file {str(p)!r}"
+    spec = read_toml(p, "sweep file")
     for key in spec:
         if key not in ("scene", "network", "nodes", "edges", "bead", "source", "vary", "objective", "name"):
-            raise SceneError(f"sweep file {str(p)!r}: {key}: unknown key; valid: scene, network, bead, source, "
-                             "vary, objective")
+            raise SceneError(f"{where}: {key}: unknown key; valid: scene, network, bead, source, vary, objective")
     if "vary" not in spec:
-        raise SceneError(f"sweep file {str(p)!r}: [vary] is missing")
+        raise SceneError(f"{where}: [vary] is missing")
     obj = spec.get("objective", {"name": "max_exit_amplitude"})
     if not isinstance(obj, dict) or set(obj) - {"name"} or "name" not in obj:
-        raise SceneError(f"sweep file {str(p)!r}: [objective] takes name = one of {', '.join(OBJECTIVES)}")
-    if obj["name"] not in OBJECTIVES:
-        raise SceneError(f"sweep file {str(p)!r}: objective.name = {obj['name']!r} is unknown; valid: "
-                         f"{', '.join(OBJECTIVES)}")
+        raise SceneError(f"{where}: [objective] takes name = one of {', '.join(OBJECTIVES)}")
+    name = _name(f"{where}: objective.name", obj["name"], OBJECTIVES)
+    if name not in OBJECTIVES:
+        raise SceneError(f"{where}: objective.name = {name!r} is unknown; valid: {', '.join(OBJECTIVES)}")
     if "scene" in spec:
-        scene_path = (p.parent / spec["scene"]) if not Path(spec["scene"]).is_absolute() else Path(spec["scene"])
+        inline = [k for k in spec if k in _TOP_KEYS + ("name",)]
+        if inline:
+            raise SceneError(f"{where}: scene = {spec['scene']!r} and an inline {', '.join(inline)}: give the scene "
+                             "in one place (a scene file, or inline tables), not both")
+        scene = spec["scene"]
+        if not isinstance(scene, str) or not scene:
+            raise SceneError(f"{where}: scene must be the path of a scene file (a string), got {scene!r}")
+        scene_path = Path(scene) if Path(scene).is_absolute() else p.parent / scene
         try:
-            base = tomllib.loads(scene_path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise SceneError(f"sweep file {str(p)!r}: scene = {spec['scene']!r}: {exc.strerror or exc}") from None
+            base = read_toml(scene_path, "scene file")
+        except SceneError as exc:
+            raise SceneError(f"{where}: scene = {scene!r}: {exc}") from None
     else:
         base = {k: v for k, v in spec.items() if k not in ("vary", "objective", "scene")}
     vary = spec["vary"]
     if not isinstance(vary, dict) or not vary:
-        raise SceneError(f"sweep file {str(p)!r}: [vary] must name at least one parameter")
-    for name, values in vary.items():
-        grid_values(name, values)
-    return base, vary, obj["name"]
+        raise SceneError(f"{where}: [vary] must name at least one parameter")
+    for key, values in vary.items():
+        grid_values(key, values)
+    return base, vary, name

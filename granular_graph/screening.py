@@ -26,16 +26,36 @@ SHA-256 of the design's resolved scene and the objective's name).
 * With ``out`` (CSV, or Parquet when pyarrow is installed) every finished
   chunk is appended at once; calling :func:`screen` again with the same file
   skips the designs whose keys it already holds (resume).
+* Result files cannot be corrupted: ``out`` is checked before any design is
+  computed (a writable folder, ``.csv`` / ``.parquet``, not a folder, and an
+  existing file's columns against this sweep's -- another sweep's file is
+  refused, naming both schemas); a CSV chunk is one write, flushed and fsynced,
+  a Parquet file is rewritten to a temporary file and renamed over the old one.
+  A last line cut by an interrupted write (or a header cut short) is dropped
+  and its designs computed again, with a warning; so are malformed rows.
+* Sizes are checked before anything is allocated: a sweep holds at most
+  :data:`MAX_DESIGNS` designs (``max_designs=``).
+* Interrupted (Ctrl-C), :func:`screen` raises :class:`ScreenInterrupted`, a
+  :class:`KeyboardInterrupt` that says how many rows of the sweep ``out`` holds.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import csv
 import hashlib
+import io
 import itertools
 import json
 import math
+import numbers
 import os
+import re
+import signal
+import tempfile
+import threading
+import warnings
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Callable
@@ -45,7 +65,21 @@ import numpy as np
 from .errors import GranularGraphError, SceneError
 from .scenefile import load_sweep  # the sweep-file reader lives with the scene files; re-exported
 
-__all__ = ["OBJECTIVES", "screen", "design_grid", "design_key", "evaluate_designs", "load_sweep", "grid_values"]
+__all__ = ["OBJECTIVES", "MAX_DESIGNS", "ScreenInterrupted", "screen", "design_grid", "design_key",
+           "evaluate_designs", "load_sweep", "grid_values", "grid_size", "saved_rows"]
+
+MAX_DESIGNS = 1_000_000
+"""Most designs one :func:`screen` call takes (a sweep's keys and rows live in memory: about
+1 kB a design).  Split a larger sweep into sub-ranges, or pass ``max_designs=``."""
+
+
+class ScreenInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`screen`: ``saved`` rows of the sweep's ``total`` are in ``out``
+    (None without a file); calling :func:`screen` again with the same arguments resumes."""
+
+    def __init__(self, saved: int, total: int, out: Path | None):
+        super().__init__(f"{saved} rows saved to {out}" if out is not None else "no out file: nothing saved")
+        self.saved, self.total, self.out = saved, total, out
 
 
 def _exit_arrays(res):
@@ -105,7 +139,48 @@ OBJECTIVES: dict[str, Callable] = {
 one formula for both, so a screened row equals the objective of its scalar pass."""
 
 
-def grid_values(name: str, spec) -> list:
+def _grid_len(name: str, spec) -> int:
+    """The number of values of one varied parameter, checked, without making them."""
+    if isinstance(spec, dict):
+        unknown = set(spec) - {"start", "stop", "num"}
+        if unknown or not {"start", "stop", "num"} <= set(spec):
+            raise SceneError(f"vary.{name}: give a list or a table {{start, stop, num}}, got {spec!r}")
+        for key in ("start", "stop"):
+            v = spec[key]
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+                raise SceneError(f"vary.{name}.{key} must be a finite number, got {v!r}")
+        num = spec["num"]
+        if isinstance(num, bool) or not isinstance(num, numbers.Integral) or num < 1:
+            raise SceneError(f"vary.{name}.num must be an integer >= 1, got {num!r}")
+        return int(num)
+    if isinstance(spec, (list, tuple)) and spec:
+        return len(spec)
+    raise SceneError(f"vary.{name}: give a non-empty list or a table {{start, stop, num}}, got {spec!r}")
+
+
+def grid_size(vary: dict) -> int:
+    """How many designs a grid holds (the product of its parameters' sizes), without making them.
+
+    Examples
+    --------
+    >>> grid_size({"alpha_deg": {"start": 30, "stop": 45, "num": 16}, "levels": [2, 4, 6]})
+    48
+    """
+    if not isinstance(vary, dict) or not vary:
+        raise SceneError(f"vary must name at least one parameter, got {vary!r}")
+    return math.prod(_grid_len(str(n), v) for n, v in vary.items())
+
+
+def _check_size(vary: dict, max_designs: int) -> None:
+    sizes = [_grid_len(str(n), v) for n, v in vary.items()]
+    total = math.prod(sizes)
+    if total > max_designs:
+        shape = " x ".join(f"{s:,}" for s in sizes)
+        raise SceneError(f"the sweep has {total:,} designs ({shape} over {', '.join(map(str, vary))}); the limit "
+                         f"is {max_designs:,} per run: split it into sweeps over sub-ranges (or pass max_designs=)")
+
+
+def grid_values(name: str, spec, *, max_designs: int = MAX_DESIGNS) -> list:
     """The values of one varied parameter: a list, or ``{start, stop, num}`` (inclusive).
 
     Examples
@@ -113,23 +188,24 @@ def grid_values(name: str, spec) -> list:
     >>> grid_values("alpha_deg", {"start": 30, "stop": 45, "num": 4})
     [30.0, 35.0, 40.0, 45.0]
     """
+    n = _grid_len(name, spec)
+    if n > max_designs:
+        raise SceneError(f"vary.{name} has {n:,} values; the limit is {max_designs:,} designs per run: split it "
+                         "into sweeps over sub-ranges (or pass max_designs=)")
     if isinstance(spec, dict):
-        unknown = set(spec) - {"start", "stop", "num"}
-        if unknown or not {"start", "stop", "num"} <= set(spec):
-            raise SceneError(f"vary.{name}: give a list or a table {{start, stop, num}}, got {spec!r}")
-        num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise SceneError(f"vary.{name}.num must be an integer >= 1, got {num!r}")
-        return [float(v) for v in np.linspace(spec["start"], spec["stop"], num)]
-    if isinstance(spec, (list, tuple)) and spec:
-        return list(spec)
-    raise SceneError(f"vary.{name}: give a non-empty list or a table {{start, stop, num}}, got {spec!r}")
+        return [float(v) for v in np.linspace(spec["start"], spec["stop"], n)]
+    return list(spec)
 
 
-def design_grid(vary: dict) -> list[dict]:
-    """Every combination of the varied parameters, as dicts (the last name varies fastest)."""
+def design_grid(vary: dict, *, max_designs: int = MAX_DESIGNS) -> list[dict]:
+    """Every combination of the varied parameters, as dicts (the last name varies fastest).
+
+    The grid is sized before it is made: more than ``max_designs`` designs raise
+    :class:`~granular_graph.errors.SceneError` naming the size and the limit.
+    """
+    _check_size(vary, max_designs)
     names = list(vary)
-    values = [grid_values(n, vary[n]) for n in names]
+    values = [grid_values(n, vary[n], max_designs=max_designs) for n in names]
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
 
 
@@ -138,9 +214,15 @@ def _resolve(base: dict, params: dict) -> dict:
     spec = copy.deepcopy(base)
     for name, value in params.items():
         if name in ("amplitude", "striker_velocity"):
+            # The swept value wins, as a call override does in resolve_excitation: it replaces
+            # [source]'s excitation and that of every listed source node.
+            if not isinstance(spec.get("source", {}), dict):
+                raise SceneError(f"source must be a table, got {spec['source']!r}")
             spec.setdefault("source", {})
-            spec["source"].pop("amplitude", None)
-            spec["source"].pop("striker_velocity", None)
+            for table in [spec["source"]] + [n for n in spec.get("nodes", []) if isinstance(n, dict)
+                                             and n.get("kind") == "source"] if isinstance(spec.get("nodes", []), list) else [spec["source"]]:
+                table.pop("amplitude", None)
+                table.pop("striker_velocity", None)
             spec["source"][name] = value
         elif name.startswith("bead."):
             spec.setdefault("bead", {})[name[5:]] = value
@@ -189,8 +271,9 @@ class _DemExits:
 
         self.result = result
         t0 = result.source_time()
-        self.exits = tuple(SimpleNamespace(node=row["node"], r=row["r"], amplitude=row["amplitude"],
-                                           log_amplitude=math.log(row["amplitude"]), time=row["time"] - t0)
+        nan = lambda x: math.nan if x is None else x  # noqa: E731  (no pulse detected: NaN, not a TypeError)
+        self.exits = tuple(SimpleNamespace(node=row["node"], r=row["r"], amplitude=nan(row["amplitude"]),
+                                           log_amplitude=math.log(nan(row["amplitude"])), time=nan(row["time"]) - t0)
                            for row in result.exits_table())
 
 
@@ -246,23 +329,229 @@ def _batched_objective(specs: list[dict], fn) -> list[float]:
     return values
 
 
-def _read_done(out: Path):
-    import pandas as pd
-
-    if not out.exists():
-        return None
-    return pd.read_parquet(out) if out.suffix == ".parquet" else pd.read_csv(out)
+_KEY = re.compile(r"[0-9a-f]{64}")
 
 
-def _append(out: Path, rows: list[dict]) -> None:
-    import pandas as pd
+@contextlib.contextmanager
+def _no_interrupt():
+    """Hold back Ctrl-C (SIGINT) while a chunk is written, so a write is never torn by it: the
+    interrupt is delivered when the block ends.  (Only the main thread can receive it.)"""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
-    frame = pd.DataFrame(rows)
-    if out.suffix == ".parquet":
-        old = pd.read_parquet(out) if out.exists() else None
-        (frame if old is None else pd.concat([old, frame], ignore_index=True)).to_parquet(out, index=False)
-    else:
-        frame.to_csv(out, mode="a", header=not out.exists(), index=False)
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - a platform without directory handles
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+class _ResultFile:
+    """The ``out`` file of a sweep: checked up front, read for resume, appended to atomically.
+
+    ``columns`` is this sweep's schema (its varied parameters, ``objective``, ``key``).  An
+    existing file keeps its own column order; its set of columns must be this sweep's.
+    """
+
+    def __init__(self, out, columns: list[str]):
+        self.path = Path(out)
+        self.columns = list(columns)
+        self.kind = self.path.suffix.lower()
+        self.name = f"out = {str(self.path)!r}"
+        self.file_columns = list(columns)
+        self.frame = None  # the rows the file holds (a DataFrame), once read
+        self._check()
+
+    def _fail(self, why: str):
+        raise GranularGraphError(f"{self.name}: {why}")
+
+    def _check(self) -> None:
+        if self.kind not in (".csv", ".parquet"):
+            self._fail("give a .csv or .parquet file")
+        if self.kind == ".parquet":
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError:
+                self._fail("Parquet needs pyarrow (pip install pyarrow); or write a .csv")
+        p = self.path
+        if p.is_dir():
+            self._fail("is a folder; give a .csv or .parquet file name")
+        if p.exists() and not p.is_file():
+            self._fail("is not a regular file (a device or a pipe); give a .csv or .parquet file name")
+        folder = p.parent
+        if not folder.is_dir():
+            self._fail(f"folder {str(folder)!r} does not exist")
+        try:  # can a file be made there (the Parquet writer and the first CSV chunk need it)?
+            fd, probe = tempfile.mkstemp(dir=folder, prefix=f".{p.name}.", suffix=".probe")
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as exc:
+            self._fail(f"cannot write in folder {str(folder)!r}: {exc.strerror or exc}")
+        if p.exists():
+            try:
+                with open(p, "ab"):
+                    pass
+            except OSError as exc:
+                self._fail(f"cannot write to it: {exc.strerror or exc}")
+
+    def _schema_check(self, cols: list[str], first_line: str) -> None:
+        if "key" not in cols or "objective" not in cols or len(set(cols)) != len(cols):
+            shown = first_line if len(first_line) <= 80 else first_line[:77] + "..."
+            self._fail(f"is not a result file of screen (its first line is {shown!r}; expected the columns "
+                       f"{', '.join(self.columns)}); give another file name")
+        if set(cols) != set(self.columns):
+            self._fail(f"holds rows of another sweep: its columns are ({', '.join(cols)}), this sweep's are "
+                       f"({', '.join(self.columns)}); give another file name")
+
+    def read(self):
+        """The rows the file holds (None if it does not exist), after dropping a cut last line."""
+        if not self.path.exists():
+            return None
+        return self._read_parquet() if self.kind == ".parquet" else self._read_csv()
+
+    def _read_parquet(self):
+        import pandas as pd
+
+        if self.path.stat().st_size == 0:
+            return None
+        try:
+            frame = pd.read_parquet(self.path)
+        except Exception as exc:  # pyarrow's ArrowInvalid, OSError, ...: one line, whatever the damage
+            self._fail(f"is not a readable Parquet file ({type(exc).__name__}: {str(exc).splitlines()[0][:120]})")
+        cols = [str(c) for c in frame.columns]
+        self._schema_check(cols, ",".join(cols))
+        self.file_columns = cols
+        self.frame = frame
+        return frame
+
+    def _read_csv(self):
+        import pandas as pd
+
+        data = self.path.read_bytes()
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            self._fail(f"is not a CSV text file (byte 0x{data[exc.start]:02x} at offset {exc.start}: binary?); "
+                       "give another file name")
+        if "\x00" in text:
+            self._fail("is not a CSV text file (it holds NUL bytes: binary?); give another file name")
+        if "\n" not in text:  # empty, or a header cut short (no row is lost): it is written again
+            if not ",".join(self.columns).startswith(text.rstrip("\r")):
+                self._schema_check(next(csv.reader([text])), text)
+            if text:
+                warnings.warn(f"{self.path}: its header was cut short (an interrupted write); it is written "
+                              "again", stacklevel=4)
+                self._truncate(0)
+            return None
+        first, _, body = text.partition("\n")
+        cols = next(csv.reader([first.rstrip("\r")]), [])
+        self._schema_check(cols, first)
+        self.file_columns = cols
+        if not text.endswith("\n"):  # the last row was cut by an interrupted write: drop it
+            end = data.rindex(b"\n") + 1
+            warnings.warn(f"{self.path}: its last line was cut short (an interrupted write); dropped it, its "
+                          "design is computed again", stacklevel=4)
+            self._truncate(end)
+            text = data[:end].decode("utf-8")
+            first, _, body = text.partition("\n")
+        rows, bad = [], []
+        k_key, k_obj = cols.index("key"), cols.index("objective")
+        for line, row in enumerate(csv.reader(io.StringIO(body, newline="")), start=2):
+            ok = len(row) == len(cols) and _KEY.fullmatch(row[k_key]) is not None
+            if ok and row[k_obj] not in ("", "nan", "NaN"):
+                try:
+                    float(row[k_obj])
+                except ValueError:
+                    ok = False
+            (rows if ok else bad).append(row if ok else line)
+        buf = io.StringIO(newline="")
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(cols)
+        writer.writerows(rows)
+        if bad:  # rewritten without them (atomically); the rows kept are their own text, field by field
+            shown = ", ".join(map(str, bad[:5])) + (", ..." if len(bad) > 5 else "")
+            warnings.warn(f"{self.path}: dropped {len(bad)} malformed row(s) (line {shown}); their designs are "
+                          "computed again", stacklevel=4)
+            self._replace(buf.getvalue().encode("utf-8"))
+        buf.seek(0)
+        self.frame = pd.read_csv(buf)
+        return self.frame
+
+    def _truncate(self, size: int) -> None:
+        with open(self.path, "r+b") as fh:
+            fh.truncate(size)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    def _replace(self, payload: bytes | None = None, frame=None) -> None:
+        """Write ``payload`` (or ``frame`` as Parquet) to a temporary file beside the result and rename
+        it over the result: a reader sees the old file or the new one, never half of one."""
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                if frame is not None:
+                    frame.to_parquet(fh, index=False)
+                else:
+                    fh.write(payload)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+        _fsync_dir(self.path.parent)
+
+    def append(self, rows: list[dict]) -> None:
+        """Add ``rows`` at once: one CSV write, flushed and fsynced, or a renamed Parquet file."""
+        import pandas as pd
+
+        frame = pd.DataFrame(rows).reindex(columns=self.file_columns)
+        with _no_interrupt():
+            if self.kind == ".parquet":
+                whole = frame if self.frame is None else pd.concat([self.frame, frame], ignore_index=True)
+                self._replace(frame=whole)
+                self.frame = whole
+                return
+            header = not self.path.exists() or self.path.stat().st_size == 0
+            text = frame.to_csv(index=False, header=header, lineterminator="\n")
+            with open(self.path, "a", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+
+
+def saved_rows(out, keys=None) -> int:
+    """How many rows a result file holds (of ``keys`` only, if given); 0 if it is missing or unreadable."""
+    path = Path(out)
+    try:
+        if path.suffix.lower() == ".parquet":
+            import pandas as pd
+
+            held = pd.read_parquet(path, columns=["key"])["key"]
+        else:
+            with open(path, encoding="utf-8", newline="") as fh:
+                reader = csv.reader(fh)
+                cols = next(reader)
+                k = cols.index("key")
+                held = [row[k] for row in reader if len(row) == len(cols)]
+    except Exception:  # noqa: BLE001 - a count for a message, never an error of its own
+        return 0
+    held = set(held)
+    return len(held if keys is None else held & set(keys))
 
 
 def screen(
@@ -276,6 +565,7 @@ def screen(
     progress: Callable[[int, int], None] | None = None,
     model: str = "analytic",
     dem_options: dict | None = None,
+    max_designs: int = MAX_DESIGNS,
 ):
     """Evaluate every design of a sweep; see the module docstring.
 
@@ -291,7 +581,8 @@ def screen(
         Where chunks run (default: in this process).
     out : path, optional
         CSV or Parquet file that receives rows as chunks finish; existing rows are kept
-        and their designs skipped.
+        and their designs skipped.  Checked before any design runs: its folder must be
+        writable and an existing file must hold this sweep's columns.
     chunk : int
         Designs per task.
     progress : callable, optional
@@ -302,6 +593,15 @@ def screen(
         read the DEM's exits (the seed's measure, times from the source's peak).
     dem_options : dict, optional
         Keyword arguments of :func:`~granular_graph.dem.simulate.simulate` (mode, integrator, ...).
+    max_designs : int
+        Refuse sweeps of more designs than this (default :data:`MAX_DESIGNS`), before any is made.
+
+    Raises
+    ------
+    GranularGraphError
+        A bad sweep, parameter, objective or ``out`` file, before any design is computed.
+    ScreenInterrupted
+        On Ctrl-C; the rows finished so far are in ``out``.
 
     Returns
     -------
@@ -321,56 +621,86 @@ def screen(
         raise GranularGraphError(f"model must be 'analytic' or 'dem', got {model!r}")
     if isinstance(objective, str) and objective not in OBJECTIVES:
         raise GranularGraphError(f"objective {objective!r} is unknown; valid: {', '.join(OBJECTIVES)}")
-    if not (isinstance(chunk, int) and chunk >= 1):
+    if isinstance(chunk, bool) or not (isinstance(chunk, int) and chunk >= 1):
         raise GranularGraphError(f"chunk must be an integer >= 1, got {chunk!r}")
-    designs = design_grid(vary) if isinstance(vary, dict) else [dict(d) for d in vary]
+    if isinstance(vary, dict):
+        designs = design_grid(vary, max_designs=max_designs)
+    elif isinstance(vary, (list, tuple)) and all(isinstance(d, dict) for d in vary):
+        if len(vary) > max_designs:
+            raise SceneError(f"the sweep has {len(vary):,} designs; the limit is {max_designs:,} per run: split it "
+                             "(or pass max_designs=)")
+        designs = [dict(d) for d in vary]
+    else:
+        raise GranularGraphError(f"vary must be a table name -> values or a list of designs (tables), got {vary!r}")
     if not designs:
         raise GranularGraphError("the sweep has no designs")
+    names = list(designs[0])
+    if any(set(d) != set(names) for d in designs):
+        raise GranularGraphError(f"every design must set the same parameters ({', '.join(names)})")
+    for name in names:
+        if name in ("objective", "key"):
+            raise SceneError(f"vary.{name}: the name of a result column; vary a scene parameter")
+    result = _ResultFile(out, names + ["objective", "key"]) if out is not None else None  # before any design
     tag = objective if model == "analytic" else ("dem", objective, sorted((dem_options or {}).items()))
     keys = [design_key(_resolve(base, d), _objective_name(objective) if model == "analytic" else repr(tag))
             for d in designs]
     from .topologies import from_spec
 
-    from_spec(_resolve(base, designs[0]))  # a bad base or parameter fails here, once, with its key named
-    out_path = Path(out) if out is not None else None
-    if out_path is not None and out_path.suffix not in (".csv", ".parquet"):
-        raise GranularGraphError(f"out = {str(out_path)!r}: give a .csv or .parquet file")
-    if out_path is not None and out_path.suffix == ".parquet":
-        try:
-            import pyarrow  # noqa: F401
-        except ImportError:
-            raise GranularGraphError(f"out = {str(out_path)!r}: Parquet needs pyarrow (pip install pyarrow); "
-                                     "or write a .csv") from None
-    done = _read_done(out_path) if out_path is not None else None
-    have = set(done["key"]) if done is not None and len(done) else set()
-    todo = [(d, k) for d, k in zip(designs, keys) if k not in have]
-    tasks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
+    # A bad base or parameter value fails here, once, naming its key, before anything runs: the first
+    # design, and in a grid every list value and range end beside it (each of them a design of the grid).
+    probes = [designs[0]]
+    if isinstance(vary, dict):
+        for name in names:
+            spec = vary[name]
+            values = [spec["start"], spec["stop"]] if isinstance(spec, dict) else spec
+            seen = set()
+            for v in values[:256]:
+                if repr(v) not in seen:
+                    seen.add(repr(v))
+                    probes.append({**designs[0], name: float(v) if isinstance(spec, dict) else v})
+    for probe in probes:
+        from_spec(_resolve(base, probe))
+    done = result.read() if result is not None else None
     rows: dict = {}
     if done is not None:
         for rec in done.to_dict("records"):
             rows[rec["key"]] = rec
+    have = set(rows)
+    todo = [(d, k) for d, k in zip(designs, keys) if k not in have]
+    tasks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
+    key_set = set(keys)
 
-    def collect(result):
-        fresh = [r for r in result if r["key"] not in rows]
+    def collect(batch):
+        fresh = [r for r in batch if r["key"] not in rows]
+        if result is not None and fresh:
+            result.append(fresh)  # written before it counts as saved
         for r in fresh:
             rows[r["key"]] = r
-        if out_path is not None and fresh:
-            _append(out_path, fresh)
         if progress is not None:
             progress(sum(k in rows for k in keys), len(keys))
 
-    if executor is None:
-        for task in tasks:
-            collect(evaluate_designs(base, [d for d, _ in task], objective, [k for _, k in task], model,
-                                     dem_options))
-    else:
-        futures = [executor.submit(evaluate_designs, base, [d for d, _ in task], objective, [k for _, k in task],
-                                   model, dem_options) for task in tasks]
-        for fut in as_completed(futures):
-            collect(fut.result())
+    futures = []
+    try:
+        if executor is None:
+            for task in tasks:
+                collect(evaluate_designs(base, [d for d, _ in task], objective, [k for _, k in task], model,
+                                         dem_options))
+        else:
+            futures = [executor.submit(evaluate_designs, base, [d for d, _ in task], objective,
+                                       [k for _, k in task], model, dem_options) for task in tasks]
+            for fut in as_completed(futures):
+                collect(fut.result())
+    except KeyboardInterrupt:
+        for fut in futures:
+            fut.cancel()
+        saved = len(key_set & set(rows)) if result is not None else 0
+        raise ScreenInterrupted(saved, len(keys), result.path if result is not None else None) from None
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
     missing = [k for k in keys if k not in rows]
     if missing:  # pragma: no cover - an executor that dropped tasks without an error
         raise GranularGraphError(f"{len(missing)} designs were not evaluated; run screen() again to resume")
     frame = pd.DataFrame([rows[k] for k in keys])
-    names = list(designs[0])
     return frame[names + ["objective", "key"]]
