@@ -600,9 +600,8 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
                 "chain (put a split after it)"
             )
         data = G.nodes[s]
-        for key in EXCITATION_KEYS + ("time",):
-            if key in data and data[key] is None:  # the passes read a present key as a number
-                raise ExcitationError(f"source {s!r}: {key} is None; give a number or leave the key out")
+        if "time" in data and data["time"] is None:  # amplitude=None is "not set"; a present time is read as a number
+            raise ExcitationError(f"source {s!r}: time is None; give a number of seconds >= 0 or leave the key out")
         check_excitation(
             f"source {s!r}",
             amplitude=data.get("amplitude"),

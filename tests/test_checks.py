@@ -335,3 +335,13 @@ def test_any_node_id_validates_or_is_refused(node):
     if _outcome(lambda: validate(G)) is not None:
         assert isinstance(node, (str, int)) and not isinstance(node, bool)
         assert [row.node for row in propagate(G).exits] == [node]
+
+
+def test_a_source_time_of_none_is_refused_and_an_amplitude_of_none_means_not_set():
+    G = chain(3)
+    G.nodes["source"]["time"] = None
+    assert refused(lambda: validate(G), ExcitationError) == \
+        "source 'source': time is None; give a number of seconds >= 0 or leave the key out"
+    G = chain(3)
+    G.nodes["source"]["amplitude"] = None
+    assert propagate(G).exits == propagate(chain(3)).exits
