@@ -269,3 +269,22 @@ def test_every_dem_refusal_is_a_granular_graph_error():
     """The DEM's refusals can be caught as one class (and the CLI prints them in one line)."""
     for exc in (DemOptionError, RunCostError, OutputFileError, ExcitationError):
         assert issubclass(exc, GranularGraphError)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"probes": 5}, "probes must be 'exits', 'all', None or a list of node ids"),
+    ({"probes": [["a"]]}, "probes must be"),
+    ({"probes": "nope"}, "probe 'nope' is not a node"),
+    ({"integrator": ["verlet"]}, "integrator must be one of verlet, rk4"),
+    ({"on_estimate": 5}, "on_estimate must be a callable"),
+    ({"max_bead_steps": "1e10"}, "max_bead_steps must be a finite number > 0"),
+    ({"threshold": 0}, "threshold must be a finite number > 0"),
+])
+def test_odd_option_types_are_one_line_errors(kw, match):
+    with pytest.raises(GranularGraphError, match=match):
+        simulate(chain(4), **{**SMALL, **kw})
+
+
+def test_one_probe_id_as_a_string():
+    r = simulate(chain(4), mode="2d", probes="exit")
+    assert r.probe_force.shape[1] == 1

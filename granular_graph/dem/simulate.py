@@ -159,7 +159,8 @@ def _duration(seconds: float) -> str:
     return f"{seconds:.2g} s"
 
 
-def _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps) -> None:
+def _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps,
+                   on_estimate) -> None:
     """The run options' types and ranges (module docstring), before anything is built."""
     checks.finite_number("", "safety", safety, unit=f"steps per contact: dt = t_c / safety <= t_c / "
                          f"{MIN_STEPS_PER_CONTACT}", low=MIN_STEPS_PER_CONTACT, error=DemOptionError)
@@ -174,6 +175,8 @@ def _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, m
                     error=DemOptionError)
     if max_bead_steps is not None:
         checks.positive("", "max_bead_steps", max_bead_steps, unit="None: no limit", error=DemOptionError)
+    if on_estimate is not None and not callable(on_estimate):
+        raise DemOptionError(f"on_estimate must be a callable taking a RunEstimate (or None), got {on_estimate!r}")
 
 
 def _check_cost(ratio: float, n: int, dt: float, t_end: float, integrator: str, max_bead_steps, why: str):
@@ -258,9 +261,9 @@ def simulate(
     >>> bool(abs(f[10:].mean() / 48.7 - 1) < 0.03)
     True
     """
-    if integrator not in INTEGRATORS:
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
-    _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps)
+    _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps, on_estimate)
     model = build_model(G, mode=mode, wall=wall, source=source, striker_velocity=striker_velocity,
                         amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads,
                         corner_backing=corner_backing)
@@ -490,11 +493,18 @@ def _probe_beads(G, model, probes) -> np.ndarray:
         return np.arange(model.n_beads, dtype=np.int64)
     elif probes is None:
         nodes = []
+    elif isinstance(probes, str):  # one node id, not its characters
+        nodes = [probes]
+        if probes not in model.node_bead:
+            raise GranularGraphError(f"probe {probes!r} is not a node of the scene; give node ids, 'exits' or 'all'")
     else:
-        nodes = list(probes)
-        for n in nodes:
-            if n not in model.node_bead:
-                raise GranularGraphError(f"probe {n!r} is not a node of the scene; give node ids, 'exits' or 'all'")
+        try:
+            nodes = list(probes)
+            unknown = [n for n in nodes if n not in model.node_bead]
+        except TypeError:  # not a list, or an unhashable entry
+            raise DemOptionError(f"probes must be 'exits', 'all', None or a list of node ids, got {probes!r}") from None
+        for n in unknown:
+            raise GranularGraphError(f"probe {n!r} is not a node of the scene; give node ids, 'exits' or 'all'")
     return np.array([model.node_bead[n] for n in nodes], dtype=np.int64)
 
 
