@@ -51,6 +51,34 @@ __all__ = [
 ]
 
 
+MAX_JUNCTIONS = 100_000
+"""Most junction beads (graph nodes) a builder makes: a scene graph takes about 3 kB and 50 us a
+junction to build and validate, so the limit is about 0.3 GB and five seconds
+(``paper_network(314)``).  Past it the builders refuse before allocating anything."""
+
+_BYTES_PER_JUNCTION = 3000  # measured: paper_network(200), 40,602 junctions, 122 MB at peak
+
+
+def _check_junctions(call: str, n: int, hint: str = "") -> None:
+    """Refuse a layout of ``n`` junctions above :data:`MAX_JUNCTIONS`, naming its size and memory."""
+    if n > MAX_JUNCTIONS:
+        gb = n * _BYTES_PER_JUNCTION / 1e9
+        raise GranularGraphError(f"{call} would hold {n:,} junction beads (about {gb:,.3g} GB as a graph); the "
+                                 f"limit is {MAX_JUNCTIONS:,}{hint}")
+
+
+def _paper_levels(name: str, levels, copies: int = 1) -> int:
+    """``levels`` of the paper network, bounded by its size: N^2 + 3N + 2 junctions per copy."""
+    n = _count("levels", levels, 1)
+    junctions = copies * (n * n + 3 * n + 2)
+    if junctions > MAX_JUNCTIONS:
+        top = max(k for k in range(1, 1001) if copies * (k * k + 3 * k + 2) <= MAX_JUNCTIONS)
+        _check_junctions(f"{name}(levels={n})", junctions,
+                         f" (levels <= {top}); for the leading pass of a larger paper network use "
+                         "granular_graph.lattice.paper_lattice_pass, which needs no graph (N = 2000 in milliseconds)")
+    return n
+
+
 def _count(name: str, value, minimum: int = 0) -> int:
     return checks.integer("", name, value, low=minimum)
 
@@ -308,7 +336,7 @@ def paper_network(
     >>> sorted(Counter(k for _, k in G.nodes(data="kind")).items())
     [('corner', 8), ('exit', 5), ('merge', 6), ('source', 1), ('split', 10)]
     """
-    n = _count("levels", levels, 1)
+    n = _paper_levels("paper_network", levels)
     a = _angle("alpha_deg", alpha_deg)
     nb, ne, nx_ = _count("branch_beads", branch_beads), _count("entry_beads", entry_beads), _count(
         "exit_beads", exit_beads
@@ -380,6 +408,7 @@ def honeycomb(
     ['R.0', 'R.1', 'R.2']
     """
     nr, nc = _count("rows", rows, 1), _count("cols", cols, 1)
+    _check_junctions(f"honeycomb(rows={nr}, cols={nc})", 2 * nr * nc + 2 * nr)
     a = _angle("alpha_deg", alpha_deg)
     nb, nlead = _count("branch_beads", branch_beads), _count("lead_beads", lead_beads)
     nl = nb if link_beads is None else _count("link_beads", link_beads)
@@ -464,7 +493,7 @@ def focusing(
     >>> sorted(n for n, k in H.nodes(data="kind") if k == "source")
     ['source.0', 'source.1', 'source.2']
     """
-    n = _count("levels", levels, 1)
+    n = _paper_levels("focusing", levels, copies=2)
     nb = _count("branch_beads", branch_beads)
     nl = nb if link_beads is None else _count("link_beads", link_beads)
     nx_, nlead = _count("exit_beads", exit_beads), _count("lead_beads", lead_beads)
@@ -481,8 +510,9 @@ def focusing(
         if not multi_source:
             U.add_node(v, pos=(x, y))
         U.add_node(v + "'", pos=(2.0 * mirror_x - x, y))
+    kept = set(keep)  # membership by set: a list made this loop quadratic in the lattice's size
     for u, v, data in half.edges(data=True):
-        if u in keep and v in keep:
+        if u in kept and v in kept:
             if not multi_source:
                 U.add_edge(u, v, **data)
             U.add_edge(u + "'", v + "'", **data)
