@@ -27,6 +27,7 @@ from typing import Any
 
 import networkx as nx
 
+from . import checks
 from .builders import BUILDERS
 from .errors import GranularGraphError, SceneError
 from .materials import DEFAULT_BEAD, Bead, Material, get_material
@@ -108,17 +109,15 @@ def _check_depth(name: str, doc) -> None:
 
 def _name(where: str, value, valid=None) -> str:
     """A name (a string) read from a file: a list or a table gives one line, not a TypeError."""
-    if not isinstance(value, str):
-        extra = f"; valid: {', '.join(valid)}" if valid else ""
-        raise SceneError(f"{where} must be a string, got {value!r}{extra}")
-    return value
+    try:
+        return checks.name("", where, value, error=SceneError)
+    except SceneError as exc:
+        raise SceneError(f"{exc}; valid: {', '.join(valid)}" if valid else str(exc)) from None
 
 
 def _node_id(where: str, value):
     """A node id: a string (or an integer); a list, table, float or bool is refused."""
-    if isinstance(value, bool) or not isinstance(value, (str, int)):
-        raise SceneError(f"{where} must be a string, got {value!r}")
-    return value
+    return checks.node_id(where, value, error=SceneError)
 
 
 def _table(where: str, value) -> dict:
