@@ -344,8 +344,11 @@ def _stop_workers(executor) -> None:
     for minutes; its rows are not saved anyway)."""
     from concurrent.futures import ProcessPoolExecutor
 
+    import time
+
     executor.shutdown(wait=False, cancel_futures=True)
     if isinstance(executor, ProcessPoolExecutor):
+        time.sleep(0.2)  # let the pool's feeder thread hand over what it holds: no write into a closed pipe
         for proc in list((getattr(executor, "_processes", None) or {}).values()):
             proc.terminate()
 

@@ -693,7 +693,7 @@ def screen(
     except KeyboardInterrupt:
         for fut in futures:
             fut.cancel()
-        saved = len(key_set & set(rows)) if result is not None else 0
+        saved = saved_rows(result.path, key_set) if result is not None else 0  # the file is the truth
         raise ScreenInterrupted(saved, len(keys), result.path if result is not None else None) from None
     except BaseException:
         for fut in futures:
