@@ -287,8 +287,9 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
             if ops.scalar and tb - ta > window:
                 break  # in order of arrival: no later pulse coincides either
             kb = CH[r]
-            g = live & ops.not_(used[r]) & ((mask >> kb & 1) == 0) & (tb - ta <= window) & \
-                (abs(LF[r] - lfa) <= amplitude_rtol)
+            g = live & ops.not_(used[r]) & (tb - ta <= window) & (abs(LF[r] - lfa) <= amplitude_rtol)
+            if p.chain is not None:  # several pulses per chain: only the first of each other chain joins
+                g = g & ((mask >> kb & 1) == 0)
             if ops.scalar and not g:
                 continue
             mask = mask | ops.where(g, 1 << kb, 0)
