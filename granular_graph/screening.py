@@ -62,6 +62,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import checks
 from .errors import GranularGraphError, SceneError
 from .scenefile import load_sweep  # the sweep-file reader lives with the scene files; re-exported
 
@@ -146,9 +147,7 @@ def _grid_len(name: str, spec) -> int:
         if unknown or not {"start", "stop", "num"} <= set(spec):
             raise SceneError(f"vary.{name}: give a list or a table {{start, stop, num}}, got {spec!r}")
         for key in ("start", "stop"):
-            v = spec[key]
-            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-                raise SceneError(f"vary.{name}.{key} must be a finite number, got {v!r}")
+            checks.finite_number("", f"vary.{name}.{key}", spec[key], error=SceneError)
         num = spec["num"]
         if isinstance(num, bool) or not isinstance(num, numbers.Integral) or num < 1:
             raise SceneError(f"vary.{name}.num must be an integer >= 1, got {num!r}")
@@ -193,7 +192,7 @@ def grid_values(name: str, spec, *, max_designs: int = MAX_DESIGNS) -> list:
         raise SceneError(f"vary.{name} has {n:,} values; the limit is {max_designs:,} designs per run: split it "
                          "into sweeps over sub-ranges (or pass max_designs=)")
     if isinstance(spec, dict):
-        return [float(v) for v in np.linspace(spec["start"], spec["stop"], n)]
+        return [float(v) for v in np.linspace(float(spec["start"]), float(spec["stop"]), n)]
     return list(spec)
 
 
@@ -211,13 +210,16 @@ def design_grid(vary: dict, *, max_designs: int = MAX_DESIGNS) -> list[dict]:
 
 def _resolve(base: dict, params: dict) -> dict:
     """The scene spec of one design: the base with its parameters put in place."""
+    if not isinstance(base, dict):
+        raise SceneError(f"the base scene must be a table (a scene file's contents), got {base!r}")
+    for key in ("network", "source", "bead"):
+        if key in base and not isinstance(base[key], dict):
+            raise SceneError(f"{key} must be a table, got {base[key]!r}")
     spec = copy.deepcopy(base)
     for name, value in params.items():
         if name in ("amplitude", "striker_velocity"):
             # The swept value wins, as a call override does in resolve_excitation: it replaces
             # [source]'s excitation and that of every listed source node.
-            if not isinstance(spec.get("source", {}), dict):
-                raise SceneError(f"source must be a table, got {spec['source']!r}")
             spec.setdefault("source", {})
             for table in [spec["source"]] + [n for n in spec.get("nodes", []) if isinstance(n, dict)
                                              and n.get("kind") == "source"] if isinstance(spec.get("nodes", []), list) else [spec["source"]]:
@@ -666,12 +668,16 @@ def screen(
         for rec in done.to_dict("records"):
             rows[rec["key"]] = rec
     have = set(rows)
-    todo = [(d, k) for d, k in zip(designs, keys) if k not in have]
+    todo, queued = [], set(have)
+    for d, k in zip(designs, keys):  # a design given twice (the same key) is computed and written once
+        if k not in queued:
+            queued.add(k)
+            todo.append((d, k))
     tasks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
     key_set = set(keys)
 
     def collect(batch):
-        fresh = [r for r in batch if r["key"] not in rows]
+        fresh = list({r["key"]: r for r in batch if r["key"] not in rows}.values())
         if result is not None and fresh:
             result.append(fresh)  # written before it counts as saved
         for r in fresh:
