@@ -15,7 +15,9 @@ analytic pass next to the DEM, exit by exit.  ``granular-graph derive
 laws and, with a scene, the closed form of every exit and its interval of
 validity (:mod:`granular_graph.symbolic.report`).  With ``--json`` one JSON object goes to
 stdout.  Every user error (unknown option, bad file, invalid scene) prints one
-line ``granular-graph: error: ...`` on stderr and exits with code 2.
+line ``granular-graph: error: ...`` on stderr and exits with code 2; Ctrl-C exits with
+code 130 and one line (for ``screen``: ``N rows saved to FILE; rerun the same command to
+resume``), and a warning is one line ``granular-graph: warning: ...``.
 """
 
 from __future__ import annotations
