@@ -267,50 +267,58 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
     W = ops.gather(p.w, order)
     CH = order if p.chain is None else ops.gather(p.chain, order)
     DUR, FB = ops.gather(log_duration, CH), ops.gather(log_fallback, CH)
-    used = [False] * n
+    used = [False] * n  # per position: False (Python: no element yet) or a row
     out = []
+
+    def both(x, y):  # x & y, where x may be the Python True of "every element"
+        return y if x is True else x & y
+
     for q in range(n):
         skip = used[q]
         if skip if ops.scalar else skip is not False and skip.all():
             continue  # every element's pulse went out in an earlier group
-        live = ops.not_(skip)
+        live = True if skip is False else ops.not_(skip)
         ta, lfa, ka = T[q], LF[q], CH[q]
-        alone = (live, lfa + FB[q], ta, W[q] + WORD_C, (1 << ka, [order[q]]) if ops.scalar else 1 << ka)
+        bit_a = 1 << ka
+        alone = (live, lfa + FB[q], ta, W[q] + WORD_C, (bit_a, [order[q]]) if ops.scalar else bit_a)
         if q + 1 == n:  # the last pulse can only pass alone
             out.append(alone)
             continue
         window = merge_window * ops.exp(DUR[q] - lfa * SPEED)
-        mask = 1 << ka
-        group = []  # (position, its chain, its time, grouped?) of the later pulses that join q's group
+        mask, grouped = bit_a, None
+        group = []  # (position, its chain's bit, its time, grouped?) of the later pulses that join q's group
         for r in range(q + 1, n):
             tb = T[r]
             if ops.scalar and tb - ta > window:
                 break  # in order of arrival: no later pulse coincides either
-            kb = CH[r]
-            g = live & ops.not_(used[r]) & (tb - ta <= window) & (abs(LF[r] - lfa) <= amplitude_rtol)
+            bit_b = 1 << CH[r]
+            g = both(live, (tb - ta <= window) & (abs(LF[r] - lfa) <= amplitude_rtol))
+            if used[r] is not False:
+                g = g & ops.not_(used[r])
             if p.chain is not None:  # several pulses per chain: only the first of each other chain joins
-                g = g & ((mask >> kb & 1) == 0)
+                g = g & ((mask & bit_b) == 0)
             if ops.scalar and not g:
                 continue
-            mask = mask | ops.where(g, 1 << kb, 0)
-            group.append((r, kb, tb, g))
+            mask = mask | ops.where(g, bit_b, 0)
+            grouped = g if grouped is None else grouped | g
+            group.append((r, bit_b, tb, g))
         if not group:  # nothing coincides with it: it passes alone
             out.append(alone)
             continue
         lt, active = ops.table(table, mask)
-        rec = live & (mask != (1 << ka)) & ((active >> ka & 1) == 1)
+        rec = grouped & ((active & bit_a) != 0)
         # The recombined pulse leaves when the last of the chains taking part arrives.
         last, who = ta, [order[q]]
-        for r, kb, tb, g in group:
-            member = g & rec & ((active >> kb & 1) == 1)
+        for r, bit_b, tb, g in group:
+            member = g & rec & ((active & bit_b) != 0)
             last = ops.where(member & (tb > last), tb, last)
-            used[r] = used[r] | member
+            used[r] = member if used[r] is False else used[r] | member
             if ops.scalar and member:
                 who.append(order[r])
         lf_out = ops.where(rec, lfa + lt, lfa + FB[q])
         t_out = ops.where(rec, last, ta)
         w_out = W[q] + ops.where(rec, WORD_M, WORD_C)
-        parts = ops.where(rec, active, 1 << ka)
+        parts = ops.where(rec, active, bit_a)
         if ops.scalar:  # which pulses formed it, in order of arrival (for the trailing pass's record)
             parts = (parts, who)
         out.append((live, lf_out, t_out, w_out, parts))
