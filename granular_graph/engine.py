@@ -269,10 +269,6 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
     DUR, FB = ops.gather(log_duration, CH), ops.gather(log_fallback, CH)
     used = [False] * n  # per position: False (Python: no element yet) or a row
     out = []
-
-    def both(x, y):  # x & y, where x may be the Python True of "every element"
-        return y if x is True else x & y
-
     for q in range(n):
         skip = used[q]
         if skip if ops.scalar else skip is not False and skip.all():
@@ -292,7 +288,9 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
             if ops.scalar and tb - ta > window:
                 break  # in order of arrival: no later pulse coincides either
             bit_b = 1 << CH[r]
-            g = both(live, (tb - ta <= window) & (abs(LF[r] - lfa) <= amplitude_rtol))
+            g = (tb - ta <= window) & (abs(LF[r] - lfa) <= amplitude_rtol)
+            if live is not True:  # (the Python True: every element still to go)
+                g = live & g
             if used[r] is not False:
                 g = g & ops.not_(used[r])
             if p.chain is not None:  # several pulses per chain: only the first of each other chain joins
