@@ -24,6 +24,7 @@ from granular_graph.topologies import paper_network
 
 def main() -> None:
     angles = np.linspace(30.0, 45.0, 16)
+    compile_scene(paper_network(6))  # warm: the first call pays the imports (scipy.spatial for the overlap check)
     t = time.perf_counter()
     scenes = [compile_scene(paper_network(6, alpha_deg=float(a))) for a in angles]
     compile_s = (time.perf_counter() - t) / len(angles)
