@@ -248,14 +248,14 @@ def test_online_leading_peaks_match_the_recorded_histories():
         assert f == pytest.approx(res.peak_force[i], rel=1e-9) and t == pytest.approx(res.peak_time[i], rel=1e-9)
 
 
-def test_progress_bar_only_on_a_terminal_for_long_runs(capsys):
-    from granular_graph.dem.simulate import _want_progress
-
-    assert not _want_progress(None, 100.0)  # pytest's stderr is not a terminal
-    assert not _want_progress(None, 1.0)
-    assert _want_progress(True, 0.0) and not _want_progress(False, 1e9)
+def test_progress_bar_only_when_asked_or_on_a_terminal(capsys):
+    simulate(chain(10), mode="2d")  # pytest's stderr is not a terminal: no bar by default
+    assert capsys.readouterr().err == ""
+    simulate(chain(10), mode="2d", progress=False)
+    assert capsys.readouterr().err == ""
     simulate(chain(10), mode="2d", progress=True)  # a forced bar goes to stderr and closes
-    assert "Traceback" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err and "Traceback" not in err
 
 
 def test_corner_without_backing_wall_loses_more_than_with_it():
