@@ -21,7 +21,7 @@ from granular_graph.errors import ExcitationError, GeometryError, GranularGraphE
 from granular_graph.materials import DEFAULT_BEAD
 from granular_graph.solitary import PARTICLE_TO_CONTACT
 from granular_graph.propagation import propagate
-from granular_graph.topologies import chain, corner, paper_network, y_merge, y_split
+from granular_graph.topologies import add_chain, chain, corner, paper_network, y_merge, y_split
 
 D = DEFAULT_BEAD.diameter
 
@@ -173,11 +173,9 @@ def test_exit_options_sensor_and_extension():
 def test_crossing_chains_are_refused_naming_the_overlapping_beads():
     G = nx.DiGraph()
     G.add_node("a", kind="source", pos=(0.0, 0.0))
-    G.add_node("b", kind="exit", pos=(11 * D, 0.0))
+    add_chain(G, "a", 0.0, 10, "exit", node="b")
     G.add_node("c", kind="source", pos=(5.5 * D, -5.5 * D))
-    G.add_node("d", kind="exit", pos=(5.5 * D, 5.5 * D))
-    G.add_edge("a", "b", n_beads=10)
-    G.add_edge("c", "d", n_beads=10)
+    add_chain(G, "c", math.pi / 2, 10, "exit", node="d")
     with pytest.raises(GeometryError, match=r"bead \d+ of chain '.' -> '.' and bead \d+ of chain '.' -> '.' overlap"):
         build_model(G)
 
