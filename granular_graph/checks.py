@@ -131,7 +131,9 @@ def finite_number(where: str, key: str, value, *, unit: str = "", low=None, high
     granular_graph.errors.GranularGraphError: material 'x': poisson_ratio must be a finite number in (-1, 0.5), got 0.5
     """
     v = math.nan
-    if is_number(value):
+    if type(value) is float:  # the common case, without the ABC checks (a bool is never a float)
+        v = value
+    elif is_number(value):
         try:
             v = float(value)
         except (OverflowError, ValueError, TypeError):  # an int beyond the float range

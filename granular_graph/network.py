@@ -523,25 +523,33 @@ def _check_no_overlaps(L: Layout) -> None:
     import numpy as np
 
     edges = list(L.n_beads)
+    at = {n: q for q, n in enumerate(L.order)}
+    node_pos = np.array([L.pos[n] for n in L.order], dtype=float).reshape(-1, 2)
+    node_r = np.array([L.node_bead[n].radius for n in L.order])
+    ui = np.array([at[u] for u, _ in edges], dtype=np.int64)
+    vi = np.array([at[v] for _, v in edges], dtype=np.int64)
     count = np.array([L.n_beads[e] for e in edges], dtype=np.int64)
-    start = np.array([L.pos[u] for u, _ in edges], dtype=float).reshape(-1, 2)
-    vec = np.array([L.vector(*e) for e in edges], dtype=float).reshape(-1, 2)
     d = np.array([L.edge_bead[e].diameter for e in edges])
-    ru = np.array([L.node_bead[u].radius for u, _ in edges])
+    start, vec = node_pos[ui], node_pos[vi] - node_pos[ui]
     # bead k of chain u -> v sits R_u + (k + 1/2) D from u's centre (Layout.chain_beads)
     edge = np.repeat(np.arange(len(edges)), count)
     k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-    frac = (ru[edge] + (k + 0.5) * d[edge]) / np.hypot(vec[edge, 0], vec[edge, 1])
+    frac = (node_r[ui][edge] + (k + 0.5) * d[edge]) / np.hypot(vec[edge, 0], vec[edge, 1])
     chain_pos = start[edge] + frac[:, None] * vec[edge]
-    pos = np.concatenate([np.array([L.pos[n] for n in L.order], dtype=float).reshape(-1, 2), chain_pos])
-    radius = np.concatenate([[L.node_bead[n].radius for n in L.order], 0.5 * d[edge]])
-    nodes = len(L.order)
+    pos = np.concatenate([node_pos, chain_pos])
+    radius = np.concatenate([node_r, 0.5 * d[edge]])
+    check_overlaps(pos, radius, _SceneLabels(L.order, edges, edge, k))
 
-    class _Labels:  # built only for the message
-        def __getitem__(self, q):
-            return ("node", L.order[q]) if q < nodes else ("chain", edges[edge[q - nodes]], int(k[q - nodes]))
 
-    check_overlaps(pos, radius, _Labels())
+class _SceneLabels:
+    """Bead labels of :func:`_check_no_overlaps`, made only for the message: junction beads, then chain beads."""
+
+    def __init__(self, order, edges, edge, k):
+        self.order, self.edges, self.edge, self.k = order, edges, edge, k
+
+    def __getitem__(self, q):
+        n = len(self.order)
+        return ("node", self.order[q]) if q < n else ("chain", self.edges[self.edge[q - n]], int(self.k[q - n]))
 
 
 def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
