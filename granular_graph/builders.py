@@ -494,6 +494,7 @@ def focusing(
     ['source.0', 'source.1', 'source.2']
     """
     n = _paper_levels("focusing", levels, copies=2)
+    multi_source = checks.flag("focusing", "multi_source", multi_source)
     nb = _count("branch_beads", branch_beads)
     nl = nb if link_beads is None else _count("link_beads", link_beads)
     nx_, nlead = _count("exit_beads", exit_beads), _count("lead_beads", lead_beads)

@@ -45,6 +45,7 @@ import numbers
 from .errors import GranularGraphError
 
 __all__ = [
+    "flag",
     "is_number",
     "is_integer",
     "describe_range",
@@ -215,4 +216,19 @@ def node_id(where: str, value, *, error=GranularGraphError):
 
     if not ok(value):
         raise error(f"{where} must be a string (or an integer), {_got(value, ok)}")
+    return value
+
+
+def flag(where: str, key: str, value, *, error=GranularGraphError) -> bool:
+    """``value`` if it is a bool: ``"false"``, ``0`` or ``None`` are not taken for a yes or a no.
+
+    Examples
+    --------
+    >>> flag("focusing", "multi_source", "false")
+    Traceback (most recent call last):
+    ...
+    granular_graph.errors.GranularGraphError: focusing: multi_source must be true or false, got 'false' (str)
+    """
+    if not isinstance(value, bool):
+        raise error(f"{_prefix(where)}{key} must be true or false, {_got(value, lambda v: False)}")
     return value

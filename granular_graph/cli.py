@@ -283,7 +283,12 @@ def _run_validate(args) -> int:
     for case in cases:
         if case not in report.CASES:
             raise _UsageError(f"--case {case}: unknown case; valid: {', '.join(report.CASES)}")
-    out = report.build(args.quick, cases, Path(args.docs) if args.docs else report.DOCS)
+    docs = Path(args.docs) if args.docs else report.DOCS
+    try:  # the report and its figures go there: a folder that cannot be made fails now, in one line
+        (docs / "figures").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _UsageError(f"--docs {docs}: cannot write there ({exc.strerror or exc})") from None
+    out = report.build(args.quick, cases, docs)
     print(f"report written to {out}")
     return 0
 

@@ -509,7 +509,10 @@ def check_overlaps(pos, radius, labels, pairs=None) -> None:
     i, j = pairs[:, 0], pairs[:, 1]
     reach = radius[i] + radius[j]
     dist = np.hypot(*(pos[j, :2] - pos[i, :2]).T) if pos.shape[1] == 2 else np.linalg.norm(pos[j] - pos[i], axis=1)
-    bad = np.nonzero(dist < reach * (1.0 - OVERLAP_RTOL))[0]
+    # Far from the origin a centre carries the round-off of its coordinates: allow a few ulps of them
+    # (a chain of millions of beads reaches 1e4 m, where 1e-9 of a bead is below one ulp).
+    scale = np.maximum(np.abs(pos[i]).max(axis=1), np.abs(pos[j]).max(axis=1))
+    bad = np.nonzero(dist < reach * (1.0 - OVERLAP_RTOL) - 16.0 * np.finfo(float).eps * scale)[0]
     if len(bad):
         c = bad[np.lexsort((j[bad], i[bad]))[0]]  # the first pair in bead order: the same message every run
         raise GeometryError(
@@ -585,6 +588,13 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
                 f"node {n!r} is a {kind} but carries an excitation; only sources take "
                 "amplitude, striker_velocity or time"
             )
+    if any(not isinstance(n, str) for n in G):  # ids print as strings: 1 and "1" would be one name
+        printed: dict = {}
+        for n in G:
+            other = printed.setdefault(str(n), n)
+            if other is not n and other != n:
+                raise GranularGraphError(f"nodes {other!r} and {n!r} print as one id {str(n)!r} in every output; "
+                                         "rename one of them")
     L = Layout(G)
     topo = _topological_order(L)
     if topo is None:

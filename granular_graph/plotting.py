@@ -17,6 +17,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from .errors import GranularGraphError
 from .network import Layout
 from .propagation import Propagation
 
@@ -44,6 +45,10 @@ def bead_centres(G: nx.DiGraph) -> list[tuple[str, object, float, float, float]]
     return out
 
 
+MAX_PLOT_BEADS = 50_000
+"""Beads drawn at the most: every bead is a patch (a paper network of N = 314 would take 4 GB and 90 s)."""
+
+
 def plot_network(G: nx.DiGraph, result: Propagation, *, title: str | None = None) -> Figure:
     """The scene to scale, every bead coloured by the leading amplitude of its chain.
 
@@ -61,6 +66,10 @@ def plot_network(G: nx.DiGraph, result: Propagation, *, title: str | None = None
     >>> len(fig.axes)   # the network and its colour bar
     2
     """
+    beads = G.number_of_nodes() + sum(d.get("n_beads", 0) for _, _, d in G.edges(data=True))
+    if beads > MAX_PLOT_BEADS:
+        raise GranularGraphError(f"plot_network: the scene has {beads:,} beads; a drawing of every bead is made for "
+                                 f"up to {MAX_PLOT_BEADS:,} (about a short-branch paper network of N = 69)")
     log10 = 1.0 / math.log(10.0)
     chain_level = {e: pulses[0].log_amplitude * log10 for e, pulses in result.chains.items()}
     node_level = {s: math.log10(a) for s, (a, _) in result.incident.items()}

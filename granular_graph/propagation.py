@@ -239,6 +239,7 @@ def propagate(
     """
     scene = G if isinstance(G, CompiledScene) else compile_scene(G)
     check_excitation("propagate", amplitude=amplitude, striker_velocity=striker_velocity)
+    checks.flag("propagate", "leading_only", leading_only)
     checks.positive("propagate", "amplitude_rtol", amplitude_rtol, allow_zero=True)
     checks.positive("propagate", "merge_window", merge_window, allow_zero=True)
     # a fraction of the chain's largest pulse: 1 or more would drop the leading pulse itself

@@ -300,16 +300,27 @@ def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, mode
         values = _batched_objective(specs, fn)
     else:
         values = []
-        for spec in specs:
+        for params, spec in zip(designs, specs):
             G = from_spec(spec)
             if model == "dem":
                 from .dem import simulate
 
-                values.append(float(fn(_DemExits(simulate(G, **(dem_options or {}))))))
+                value = fn(_DemExits(simulate(G, **(dem_options or {}))))
             else:
-                values.append(float(fn(propagate(G))))
+                value = fn(propagate(G))
+            values.append(_objective_value(objective, params, value))
     return [{**params, "objective": float(value), "key": keys[k] if keys is not None else design_key(spec, objective)}
             for k, (params, spec, value) in enumerate(zip(designs, specs, values))]
+
+
+def _objective_value(objective, params: dict, value) -> float:
+    """A callable objective's result as a float, or one line naming the design."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise GranularGraphError(f"objective {_objective_name(objective)} returned {value!r} "
+                                 f"({type(value).__name__}) for the design {params!r}; it must return a number")
+    return float(value)
 
 
 def _batched_objective(specs: list[dict], fn) -> list[float]:
@@ -623,6 +634,35 @@ def screen(
         raise GranularGraphError(f"model must be 'analytic' or 'dem', got {model!r}")
     if isinstance(objective, str) and objective not in OBJECTIVES:
         raise GranularGraphError(f"objective {objective!r} is unknown; valid: {', '.join(OBJECTIVES)}")
+    if not isinstance(objective, str) and not callable(objective):
+        raise GranularGraphError(f"objective must be one of {', '.join(OBJECTIVES)} or a function of the result, "
+                                 f"got {objective!r}")
+    if executor is not None and not isinstance(executor, Executor):
+        raise GranularGraphError(f"executor must be a concurrent.futures.Executor (a process pool, a Dask client's "
+                                 f"get_executor()) or None, got {executor!r}; the CLI's --executor takes "
+                                 "local|processes:N|dask:ADDRESS")
+    if dem_options is not None:
+        import inspect
+
+        from .dem import simulate as _simulate
+
+        if not isinstance(dem_options, dict):
+            raise GranularGraphError(f"dem_options must be a table of simulate()'s keywords, got {dem_options!r}")
+        valid = [n for n, prm in inspect.signature(_simulate).parameters.items() if prm.kind is prm.KEYWORD_ONLY]
+        for key in dem_options:
+            if key not in valid:
+                raise GranularGraphError(f"dem_options.{key}: not a keyword of simulate(); valid: {', '.join(valid)}")
+    from concurrent.futures import ProcessPoolExecutor
+
+    if isinstance(executor, ProcessPoolExecutor) and not isinstance(objective, str):
+        import pickle  # a process pool pickles its tasks (Dask's cloudpickle takes lambdas too)
+
+        try:
+            pickle.dumps(objective)
+        except Exception as exc:  # a lambda or a local function cannot reach a worker process
+            raise GranularGraphError(f"objective {_objective_name(objective)} cannot be sent to the executor's "
+                                     f"workers ({type(exc).__name__}): define it at module level, or run without "
+                                     "an executor") from None
     if isinstance(chunk, bool) or not (isinstance(chunk, int) and chunk >= 1):
         raise GranularGraphError(f"chunk must be an integer >= 1, got {chunk!r}")
     if isinstance(vary, dict):
@@ -639,6 +679,9 @@ def screen(
     names = list(designs[0])
     if any(set(d) != set(names) for d in designs):
         raise GranularGraphError(f"every design must set the same parameters ({', '.join(names)})")
+    if "amplitude" in names and "striker_velocity" in names:
+        raise SceneError("vary names both amplitude and striker_velocity: a source launches one pulse, give one "
+                         "of them")
     for name in names:
         if name in ("objective", "key"):
             raise SceneError(f"vary.{name}: the name of a result column; vary a scene parameter")

@@ -71,7 +71,12 @@ from .collisions import corner_coefficient, merge_coefficient, split_coefficient
 from .numeric import to_numeric
 from .symbols import F_I, angle_symbol, mass_symbol, prefactor_symbol
 
-__all__ = ["ExitForm", "ExitForms", "exit_forms"]
+__all__ = ["ExitForm", "ExitForms", "exit_forms", "MAX_FORM_JUNCTIONS"]
+
+MAX_FORM_JUNCTIONS = 650
+"""Scenes above this many junctions get no validity intervals from :func:`exit_forms` (refused with
+``validity=True``): the validity sweep grows with the number of paths (measured: N = 20, 462 junctions,
+4.3 s; N = 50 ran out past 6.7 GB; without validity N = 50 takes 1.2 s)."""
 
 _ZERO_BEND = 1e-12  # rad: a bend this small is a straight chain, not an angle symbol
 _BISECT_TOL = 1e-10  # rad
@@ -348,6 +353,12 @@ def exit_forms(
     (F_i*T_S, log(F_i) - 6*log(2*cos(alpha)**2 + 1)/5 + 6*log(cos(alpha))/5 + 6*log(2)/5)
     """
     L = validated_layout(G)
+    if validity and len(L.order) > MAX_FORM_JUNCTIONS:
+        raise GranularGraphError(
+            f"exit_forms: the scene has {len(L.order):,} junctions; validity intervals are found for scenes of up "
+            f"to {MAX_FORM_JUNCTIONS:,} (a paper network of N = 24; N = 20 takes about 4 s, N = 50 more than "
+            "6 GB): pass validity=False for the forms alone; for the paper network of any N the seed's F(N, r) "
+            "is `granular-graph derive` without a scene (symbolic.laws.exit_word)")
     scene = compile_scene(G)
     settings = {"amplitude_rtol": amplitude_rtol, "merge_window": merge_window}
     res = propagate(scene, **settings)
