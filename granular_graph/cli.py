@@ -178,6 +178,8 @@ def _run_dem(args) -> int:
     G = load_scene(args.scene)
     if args.command == "compare":
         cv = cross_validate(G, **_simulate_args(args))
+        for flag in cv.analytic.flags:  # the pass outside the envelope it was checked in: say so
+            _warn(flag)
         if args.json:
             _dump({"scene": str(G.graph.get("name", "scene")), **cv.to_dict()})
         else:
@@ -447,7 +449,7 @@ def _run(args) -> int:
         cv = cross_validate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity,
                             leading_only=not args.trailing)
     for flag in result.flags:  # outside the envelope in which the pass was checked: say so, on stderr
-        print(f"warning: {flag}", file=sys.stderr)
+        _warn(flag)
     if args.json:
         payload = {"scene": str(G.graph.get("name", "scene")), **result.to_dict()}
         if cv is not None:

@@ -313,7 +313,8 @@ def envelope_flags(scene: CompiledScene) -> tuple:
             deg = math.degrees(max(abs(b) for b in bends))
             kind = scene.graph.nodes[rec.node].get("kind", "junction")
             out.append(f"{kind} {rec.node!r}: a bend of {deg:.4g} degrees is beyond {ANALYTIC_BEND_LIMIT_DEG:g} "
-                       "degrees, the steepest at which the analytic pass agrees with the DEM; the DEM gives up "
-                       "to 3.8x more there (check it with granular-graph compare)")
+                       "degrees, the steepest at which the analytic pass agrees with the DEM; beyond it the pass "
+                       "underestimates (a backed corner: +61 % at 70, +281 % at 80 degrees; check the scene with "
+                       "granular-graph compare)")
     scene.__dict__["_flags"] = tuple(out)
     return scene.__dict__["_flags"]

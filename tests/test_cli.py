@@ -195,4 +195,4 @@ def test_predict_warns_on_stderr_when_a_bend_leaves_the_checked_envelope(tmp_pat
     assert main(["predict", str(scene), "--json"]) in (0, None)
     out = capsys.readouterr()
     assert json.loads(out.out)["flags"][0].startswith("corner 'corner': a bend of 75 degrees")
-    assert out.err.startswith("warning: corner 'corner': a bend of 75 degrees is beyond 60 degrees")
+    assert out.err.startswith("granular-graph: warning: corner 'corner': a bend of 75 degrees is beyond 60 degrees")
