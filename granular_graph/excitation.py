@@ -40,7 +40,7 @@ from .materials import DEFAULT_BEAD, Bead
 from .network import check_excitation
 from .solitary import striker_amplitude
 
-__all__ = ["DEFAULT_STRIKER_VELOCITY", "Excitation", "resolve_excitation", "resolve_source", "striker_velocity_for"]
+__all__ = ["DEFAULT_STRIKER_VELOCITY", "MAX_SOUND_SPEED_FRACTION", "hertz_amplitude_limit", "Excitation", "resolve_excitation", "resolve_source", "striker_velocity_for"]
 
 DEFAULT_STRIKER_VELOCITY = 0.44
 """m/s: the seed's striker, used when neither the call nor a source sets an excitation."""
@@ -67,6 +67,27 @@ class Excitation:
     striker_velocity: float
     time: float
     given: str
+
+
+MAX_SOUND_SPEED_FRACTION = 0.01
+"""The fastest striker the Hertz model describes, as a fraction of the beads' bar sound speed sqrt(E / rho).
+The Hertz contact is quasi-static: it ignores the elastic waves an impact sends into the beads, which carry
+off about 1.04 (v/c)^(3/5) of its energy (Hunter 1957; Johnson, Contact Mechanics, sec. 11.4), 6.6 % at
+1 % of c.  For the seed's steel beads: 50.6 m/s, an incident pulse of 1.47e4 N.  The DEM refuses pulses
+above it; the analytic pass flags them."""
+
+
+def hertz_amplitude_limit(bead: Bead) -> float:
+    """The largest incident amplitude (N) the Hertz model describes on chains of ``bead``: the pulse of a
+    striker at :data:`MAX_SOUND_SPEED_FRACTION` of the beads' sound speed.
+
+    Examples
+    --------
+    >>> round(hertz_amplitude_limit(DEFAULT_BEAD), -2)
+    14700.0
+    """
+    c = (bead.material.youngs_modulus / bead.material.density) ** 0.5
+    return float(striker_amplitude(bead, MAX_SOUND_SPEED_FRACTION * c))
 
 
 def striker_velocity_for(bead: Bead, amplitude: float) -> float:

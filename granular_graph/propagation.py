@@ -67,7 +67,7 @@ import networkx as nx
 
 from . import checks, engine
 from .compile import CompiledScene, Merge, compile_scene
-from .excitation import DEFAULT_STRIKER_VELOCITY, resolve_source
+from .excitation import DEFAULT_STRIKER_VELOCITY, MAX_SOUND_SPEED_FRACTION, hertz_amplitude_limit, resolve_source
 from .network import check_excitation
 
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY",
@@ -287,12 +287,14 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges) -
         dropped=dropped,
         settings=settings,
         merges=merges,
-        flags=envelope_flags(scene),
+        flags=envelope_flags(scene, incident),
     )
 
 
-def envelope_flags(scene: CompiledScene) -> tuple:
-    """One line per junction whose bend is steeper than :data:`ANALYTIC_BEND_LIMIT_DEG`.
+def envelope_flags(scene: CompiledScene, incident: dict | None = None) -> tuple:
+    """One line per junction whose bend is steeper than :data:`ANALYTIC_BEND_LIMIT_DEG`, and per source
+    whose incident pulse (``incident``: source -> (amplitude N, time s)) is above
+    :func:`~granular_graph.excitation.hertz_amplitude_limit`, where the Hertz contact stops describing it.
 
     Examples
     --------
@@ -302,6 +304,18 @@ def envelope_flags(scene: CompiledScene) -> tuple:
     >>> envelope_flags(compile_scene(corner(70.0)))  # doctest: +ELLIPSIS
     ("corner 'corner': a bend of 70 degrees is beyond 60 degrees, ...",)
     """
+    out = []
+    for src in scene.sources if incident else ():
+        top = hertz_amplitude_limit(src.bead)
+        if incident[src.node][0] > top:
+            out.append(f"source {src.node!r}: an incident pulse of {incident[src.node][0]:.4g} N is above {top:.4g} N, "
+                       f"the pulse of a striker at {100 * MAX_SOUND_SPEED_FRACTION:g} % of the beads' sound speed, "
+                       "beyond which the Hertz contact ignores the elastic waves an impact radiates (the DEM refuses "
+                       "it)")
+    return tuple(out) + _bend_flags(scene)
+
+
+def _bend_flags(scene: CompiledScene) -> tuple:
     cached = scene.__dict__.get("_flags")
     if cached is not None:
         return cached

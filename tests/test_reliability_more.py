@@ -87,3 +87,16 @@ def test_validate_with_an_unwritable_docs_folder_is_one_line(capsys):
     assert main(["validate", "--quick", "--case", "table1", "--docs", "/proc/x"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--docs /proc/x: cannot write there" in err and "Traceback" not in err
+
+
+def test_pulses_beyond_the_hertz_range_are_flagged_by_the_pass_and_refused_by_the_dem():
+    from granular_graph.dem import simulate
+    from granular_graph.excitation import hertz_amplitude_limit
+    from granular_graph.materials import DEFAULT_BEAD
+
+    assert propagate(chain(10)).flags == ()
+    (flag,) = propagate(chain(10), striker_velocity=1e6).flags
+    assert flag.startswith("source 'source': an incident pulse of 2.094e+09 N is above 1.466e+04 N")
+    assert propagate(chain(10), amplitude=0.99 * hertz_amplitude_limit(DEFAULT_BEAD)).flags == ()
+    with pytest.raises(GranularGraphError, match="outside the DEM's range"):
+        simulate(chain(10), striker_velocity=1e6)

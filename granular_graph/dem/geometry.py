@@ -46,10 +46,9 @@ from scipy.spatial import cKDTree
 from .. import checks
 from ..contact import HERTZ, bead_bead_stiffness, bead_wall_stiffness
 from ..errors import DemOptionError, ExcitationError, GeometryError, GranularGraphError, MaterialError, SourceError
-from ..excitation import resolve_source, striker_velocity_for
+from ..excitation import MAX_SOUND_SPEED_FRACTION, hertz_amplitude_limit, resolve_source, striker_velocity_for
 from ..materials import MATERIALS, VEROCLEAR, Bead, Material, get_material
 from ..network import NODE_KINDS, OVERLAP_RTOL, check_excitation, check_overlaps, describe_bead, validated_layout
-from ..solitary import striker_amplitude
 from .kernels import Channels, Contacts, Walls
 from .wave import CONTACT_TIME_FACTOR, contact_time, discrete_wave_profile
 
@@ -64,11 +63,6 @@ MIN_AMPLITUDE = 1e-100
 """N: the weakest incident pulse the DEM takes.  A Hertz chain is scale-invariant (overlaps ~ F^(2/3),
 times ~ F^(-1/6)) and the runs reproduce that to 1e-12 down to 1e-150 N; far below, energies
 (~ F^(5/3)) and the contact time underflow (1e-300 N ran into a division by zero)."""
-MAX_SOUND_SPEED_FRACTION = 0.01
-"""The fastest striker the DEM takes, as a fraction of the beads' bar sound speed sqrt(E / rho).  The
-Hertz contact is quasi-static: it ignores the elastic waves an impact sends into the beads, which carry
-off about 1.04 (v/c)^(3/5) of its energy (Hunter 1957; Johnson, Contact Mechanics, sec. 11.4), 6.6 % at
-1 % of c.  For the seed's steel beads: 50.6 m/s, an incident pulse of 1.47e4 N."""
 _POSITION_RESOLUTION = 1e-6
 """A striker's start coordinate must resolve its contact's peak overlap to this fraction (float64 round-off)."""
 
@@ -83,7 +77,7 @@ def amplitude_range(bead: Bead) -> tuple[float, float]:
     >>> [float(f"{f:.3g}") for f in amplitude_range(DEFAULT_BEAD)]
     [1e-100, 14700.0]
     """
-    return MIN_AMPLITUDE, float(striker_amplitude(bead, MAX_SOUND_SPEED_FRACTION * _sound_speed(bead)))
+    return MIN_AMPLITUDE, hertz_amplitude_limit(bead)
 
 
 def _sound_speed(bead: Bead) -> float:
