@@ -139,6 +139,10 @@ def _spec_bead(where: str, spec) -> Bead:
     try:
         if isinstance(mat, dict):
             _unknown(f"{where}.material", mat, _MATERIAL_KEYS)
+            missing = [k for k in ("density", "youngs_modulus", "poisson_ratio") if k not in mat]
+            if missing:
+                raise SceneError(f"{where}.material: give {', '.join(missing)} too (a material table needs "
+                                 "density, youngs_modulus and poisson_ratio), or name a preset")
             material = Material(**{"name": "custom", **mat})
         else:
             material = get_material(mat)

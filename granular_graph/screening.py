@@ -665,6 +665,7 @@ def screen(
                                      "an executor") from None
     if isinstance(chunk, bool) or not (isinstance(chunk, int) and chunk >= 1):
         raise GranularGraphError(f"chunk must be an integer >= 1, got {chunk!r}")
+    checks.integer("screen", "max_designs", max_designs, low=1)
     if isinstance(vary, dict):
         designs = design_grid(vary, max_designs=max_designs)
     elif isinstance(vary, (list, tuple)) and all(isinstance(d, dict) for d in vary):

@@ -100,3 +100,15 @@ def test_pulses_beyond_the_hertz_range_are_flagged_by_the_pass_and_refused_by_th
     assert propagate(chain(10), amplitude=0.99 * hertz_amplitude_limit(DEFAULT_BEAD)).flags == ()
     with pytest.raises(GranularGraphError, match="outside the DEM's range"):
         simulate(chain(10), striker_velocity=1e6)
+
+
+def test_a_material_table_without_poisson_ratio_names_what_is_missing():
+    spec = {"network": {"builder": "chain", "n_beads": 5},
+            "bead": {"material": {"density": 7800.0, "youngs_modulus": 2e11}}}
+    with pytest.raises(GranularGraphError, match=r"bead.material: give poisson_ratio too"):
+        from_spec(spec)
+
+
+def test_max_designs_must_be_a_positive_integer():
+    with pytest.raises(GranularGraphError, match=r"screen: max_designs must be an integer >= 1, got -1"):
+        screen(BASE, {"alpha_deg": [35.0]}, max_designs=-1)
