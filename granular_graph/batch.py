@@ -116,9 +116,13 @@ def _stack_field(values):
     return v0  # not per-design numbers the engine reads (ids, beads, positions)
 
 
+def _design_fields(rec) -> list:
+    """The fields of a record that may differ between designs of one topology: all but its node and chain ids."""
+    return [f.name for f in fields(rec) if f.name != "node" and not f.name.startswith("chain")]
+
+
 def _stack_record(recs):
-    return replace(recs[0], **{f.name: _stack_field([getattr(r, f.name) for r in recs])
-                               for f in fields(recs[0]) if f.name != "node" and not f.name.startswith("chain")})
+    return replace(recs[0], **{name: _stack_field([getattr(r, name) for r in recs]) for name in _design_fields(recs[0])})
 
 
 def _take_record(rec, cols):
@@ -128,8 +132,7 @@ def _take_record(rec, cols):
         if isinstance(v, tuple) and v and isinstance(v[0], np.ndarray):
             return tuple(x[cols] for x in v)
         return v
-    return replace(rec, **{f.name: take(getattr(rec, f.name)) for f in fields(rec)
-                           if f.name != "node" and not f.name.startswith("chain")})
+    return replace(rec, **{name: take(getattr(rec, name)) for name in _design_fields(rec)})
 
 
 def stack(scenes) -> SceneBatch:

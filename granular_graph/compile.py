@@ -41,7 +41,8 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
+from functools import cached_property
 
 import networkx as nx
 
@@ -240,30 +241,32 @@ class CompiledScene:
     log_width: tuple
     records: tuple
     from_positions: bool = True
-    _bends: dict = field(default=None, repr=False, compare=False)
 
-    @property
+    # Derived values are cached in the instance (functools.cached_property writes past the frozen
+    # __setattr__); they are not fields, so dataclasses.replace() never carries them to another scene.
+    @cached_property
     def bends(self) -> dict:
         """``junction -> {chain (u, v): bend (rad)}`` of every split, corner and merge.
 
         Keyed by every branch of a fan-out (signed) and every incoming chain of a merge.
         """
-        if self._bends is None:
-            out = {}
-            for r in self.records:
-                if isinstance(r, FanOut):
-                    out[r.node] = {self.edges[o]: b for o, b in zip(r.chains_out, r.bends)}
-                elif isinstance(r, Merge):
-                    out[r.node] = {self.edges[i]: b for i, b in zip(r.chains_in, r.bends)}
-            object.__setattr__(self, "_bends", out)
-        return self._bends
+        out = {}
+        for r in self.records:
+            if isinstance(r, FanOut):
+                out[r.node] = {self.edges[o]: b for o, b in zip(r.chains_out, r.bends)}
+            elif isinstance(r, Merge):
+                out[r.node] = {self.edges[i]: b for i, b in zip(r.chains_in, r.bends)}
+        return out
+
+    @cached_property
+    def _by_type(self) -> dict:
+        return {}
 
     def records_of(self, kind) -> tuple:
         """The records of one type (``Source``, ``FanOut``, ``Merge`` or ``Exit``), in topological order."""
-        cache = self.__dict__.setdefault("_by_type", {})
-        if kind not in cache:
-            cache[kind] = tuple(r for r in self.records if isinstance(r, kind))
-        return cache[kind]
+        if kind not in self._by_type:
+            self._by_type[kind] = tuple(r for r in self.records if isinstance(r, kind))
+        return self._by_type[kind]
 
     @property
     def sources(self) -> tuple:
@@ -275,26 +278,24 @@ class CompiledScene:
         """The :class:`Exit` records."""
         return self.records_of(Exit)
 
-    @property
+    @cached_property
     def log_travel(self) -> tuple:
         """Per chain ``log L - c``: the log of its travel time at 1 N (s)."""
-        if "_travel" not in self.__dict__:
-            self.__dict__["_travel"] = tuple(a - b for a, b in zip(self.log_length, self.log_speed))
-        return self.__dict__["_travel"]
+        return tuple(a - b for a, b in zip(self.log_length, self.log_speed))
 
-    @property
+    @cached_property
     def log_duration(self) -> tuple:
         """Per chain ``log width - c``: the log of its pulse duration at 1 N (s)."""
-        if "_duration" not in self.__dict__:
-            self.__dict__["_duration"] = tuple(a - b for a, b in zip(self.log_width, self.log_speed))
-        return self.__dict__["_duration"]
+        return tuple(a - b for a, b in zip(self.log_width, self.log_speed))
+
+    @cached_property
+    def _topology(self) -> tuple:
+        return self.edges, tuple((type(r).__name__, r.node) + tuple(getattr(r, f) for f in _CHAIN_FIELDS[type(r)])
+                                 for r in self.records)
 
     def topology(self) -> tuple:
         """What scenes of one topology share: the chains and, per record, its type, node and chain ids."""
-        if "_topology" not in self.__dict__:
-            self.__dict__["_topology"] = self.edges, tuple(
-                (type(r).__name__, r.node) + tuple(getattr(r, f) for f in _CHAIN_FIELDS[type(r)]) for r in self.records)
-        return self.__dict__["_topology"]
+        return self._topology
 
 
 _CHAIN_FIELDS = {t: tuple(f.name for f in fields(t) if f.name.startswith("chain")) for t in (Source, FanOut, Merge, Exit)}

@@ -497,7 +497,7 @@ def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: flo
     for rec in scene.records:
         if isinstance(rec, FanOut):
             arrived = arrive(rec.chain_in)
-            bump = WORD_C if rec.word_index else WORD_S
+            bump = _FAN_OUT_WORD[rec.word_index]
             for o, lt in zip(rec.chains_out, rec.log_coefficients):
                 depart(o, [(lf + lt, t1, w + bump) for lf, _, t1, w in arrived])
         elif isinstance(rec, Merge):

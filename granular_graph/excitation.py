@@ -32,6 +32,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import networkx as nx
 
@@ -40,7 +41,7 @@ from .materials import DEFAULT_BEAD, Bead
 from .network import check_excitation
 from .solitary import striker_amplitude
 
-__all__ = ["DEFAULT_STRIKER_VELOCITY", "MAX_SOUND_SPEED_FRACTION", "hertz_amplitude_limit", "Excitation", "resolve_excitation", "resolve_source", "striker_velocity_for"]
+__all__ = ["DEFAULT_STRIKER_VELOCITY", "MAX_SOUND_SPEED_FRACTION", "hertz_amplitude_limit", "bar_sound_speed", "Excitation", "resolve_excitation", "resolve_source", "striker_velocity_for"]
 
 DEFAULT_STRIKER_VELOCITY = 0.44
 """m/s: the seed's striker, used when neither the call nor a source sets an excitation."""
@@ -77,6 +78,7 @@ off about 1.04 (v/c)^(3/5) of its energy (Hunter 1957; Johnson, Contact Mechanic
 above it; the analytic pass flags them."""
 
 
+@lru_cache(maxsize=256)  # every propagate() asks it per source: compute it once per bead kind
 def hertz_amplitude_limit(bead: Bead) -> float:
     """The largest incident amplitude (N) the Hertz model describes on chains of ``bead``: the pulse of a
     striker at :data:`MAX_SOUND_SPEED_FRACTION` of the beads' sound speed.
@@ -86,8 +88,12 @@ def hertz_amplitude_limit(bead: Bead) -> float:
     >>> round(hertz_amplitude_limit(DEFAULT_BEAD), -2)
     14700.0
     """
-    c = (bead.material.youngs_modulus / bead.material.density) ** 0.5
-    return float(striker_amplitude(bead, MAX_SOUND_SPEED_FRACTION * c))
+    return float(striker_amplitude(bead, MAX_SOUND_SPEED_FRACTION * bar_sound_speed(bead)))
+
+
+def bar_sound_speed(bead: Bead) -> float:
+    """sqrt(E / rho) of the bead's material, in m/s (the scale of :data:`MAX_SOUND_SPEED_FRACTION`)."""
+    return (bead.material.youngs_modulus / bead.material.density) ** 0.5
 
 
 def striker_velocity_for(bead: Bead, amplitude: float) -> float:

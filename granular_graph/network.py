@@ -51,6 +51,7 @@ import math
 from dataclasses import dataclass
 
 import networkx as nx
+import numpy as np
 
 from . import checks
 from .errors import (
@@ -496,8 +497,6 @@ def check_overlaps(pos, radius, labels, pairs=None) -> None:
     pairs : ndarray of shape (m, 2), optional
         The candidate pairs; default every pair closer than twice the largest radius.
     """
-    import numpy as np
-
     pos, radius = np.asarray(pos, dtype=float), np.asarray(radius, dtype=float)
     if pairs is None:
         from scipy.spatial import cKDTree
@@ -508,7 +507,7 @@ def check_overlaps(pos, radius, labels, pairs=None) -> None:
         return
     i, j = pairs[:, 0], pairs[:, 1]
     reach = radius[i] + radius[j]
-    dist = np.hypot(*(pos[j, :2] - pos[i, :2]).T) if pos.shape[1] == 2 else np.linalg.norm(pos[j] - pos[i], axis=1)
+    dist = np.linalg.norm(pos[j] - pos[i], axis=1)
     # Far from the origin a centre carries the round-off of its coordinates: allow a few ulps of them
     # (a chain of millions of beads reaches 1e4 m, where 1e-9 of a bead is below one ulp).
     scale = np.maximum(np.abs(pos[i]).max(axis=1), np.abs(pos[j]).max(axis=1))
@@ -523,8 +522,6 @@ def check_overlaps(pos, radius, labels, pairs=None) -> None:
 
 def _check_no_overlaps(L: Layout) -> None:
     """Every bead of the scene -- junction beads and chain beads -- against every other."""
-    import numpy as np
-
     edges = list(L.n_beads)
     at = {n: q for q, n in enumerate(L.order)}
     node_pos = np.array([L.pos[n] for n in L.order], dtype=float).reshape(-1, 2)

@@ -78,7 +78,6 @@ ANALYTIC_BEND_LIMIT_DEG = 60.0
 corner: within 3.5 % from 45 to 60 degrees, +7.5 % at 65, +61 % at 70, +281 % at 80 degrees, DEM over
 the pass; ``validation/coefficients_vs_angle/steep_corners.py``).  Steeper junctions are flagged."""
 
-_FIELD = engine.WORD_C - 1  # one count of a packed path word (engine.unpack_word, inlined in the hot loop)
 
 
 @dataclass(frozen=True)
@@ -278,7 +277,7 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges) -
     order = {n: k for k, n in enumerate(scene.graph)}
     exit_rows.sort(key=lambda row: order[row.node])
     return Propagation(
-        chains={e: tuple(Pulse(lf, t0, t1, (w >> 40, (w >> 20) & _FIELD, w & _FIELD)) for lf, t0, t1, w in carried[i])
+        chains={e: tuple(Pulse(lf, t0, t1, engine.unpack_word(w)) for lf, t0, t1, w in carried[i])
                 for i, e in enumerate(scene.edges)},
         exits=tuple(exit_rows),
         incident=incident,
@@ -323,8 +322,9 @@ def _bend_flags(scene: CompiledScene) -> tuple:
     out = []
     for rec in scene.records:
         bends = getattr(rec, "bends", ())
-        if bends and max(abs(b) for b in bends) > limit:
-            deg = math.degrees(max(abs(b) for b in bends))
+        steepest = max((abs(b) for b in bends), default=0.0)
+        if steepest > limit:
+            deg = math.degrees(steepest)
             kind = scene.graph.nodes[rec.node].get("kind", "junction")
             out.append(f"{kind} {rec.node!r}: a bend of {deg:.4g} degrees is beyond {ANALYTIC_BEND_LIMIT_DEG:g} "
                        "degrees, the steepest at which the analytic pass agrees with the DEM; beyond it the pass "

@@ -170,6 +170,16 @@ def _from_builder(spec: dict, bead: Bead | None) -> nx.DiGraph:
         raise SceneError(f"network ({name}): {exc}") from None
 
 
+def _entry(where: str, value, valid, required) -> dict:
+    """One ``[[nodes]]`` or ``[[edges]]`` table: only known keys, and every required one."""
+    value = _table(where, value)
+    _unknown(where, value, valid)
+    for key in required:
+        if key not in value:
+            raise SceneError(f"{where}.{key} is missing")
+    return value
+
+
 def _from_lists(spec: dict, bead: Bead | None) -> nx.DiGraph:
     G = nx.DiGraph(bead=bead or DEFAULT_BEAD, name=spec.get("name", "scene"))
     nodes = spec.get("nodes")
@@ -177,11 +187,7 @@ def _from_lists(spec: dict, bead: Bead | None) -> nx.DiGraph:
         raise SceneError("nodes must be a non-empty list of tables ([[nodes]])")
     for i, node in enumerate(nodes):
         where = f"nodes[{i}]"
-        node = _table(where, node)
-        _unknown(where, node, _NODE_KEYS)
-        for key in ("id", "kind", "pos"):
-            if key not in node:
-                raise SceneError(f"{where}.{key} is missing")
+        node = _entry(where, node, _NODE_KEYS, ("id", "kind", "pos"))
         _node_id(f"{where}.id", node["id"])
         if node["id"] in G:
             raise SceneError(f"{where}.id = {node['id']!r} is used twice")
@@ -194,11 +200,7 @@ def _from_lists(spec: dict, bead: Bead | None) -> nx.DiGraph:
         raise SceneError("edges must be a list of tables ([[edges]])")
     for i, edge in enumerate(edges):
         where = f"edges[{i}]"
-        edge = _table(where, edge)
-        _unknown(where, edge, _EDGE_KEYS)
-        for key in ("u", "v", "n_beads"):
-            if key not in edge:
-                raise SceneError(f"{where}.{key} is missing")
+        edge = _entry(where, edge, _EDGE_KEYS, ("u", "v", "n_beads"))
         for key in ("u", "v"):
             if _node_id(f"{where}.{key}", edge[key]) not in G:
                 raise SceneError(f"{where}.{key} = {edge[key]!r} is not the id of any node")

@@ -46,7 +46,7 @@ from scipy.spatial import cKDTree
 from .. import checks
 from ..contact import HERTZ, bead_bead_stiffness, bead_wall_stiffness
 from ..errors import DemOptionError, ExcitationError, GeometryError, GranularGraphError, MaterialError, SourceError
-from ..excitation import MAX_SOUND_SPEED_FRACTION, hertz_amplitude_limit, resolve_source, striker_velocity_for
+from ..excitation import MAX_SOUND_SPEED_FRACTION, bar_sound_speed, hertz_amplitude_limit, resolve_source, striker_velocity_for
 from ..materials import MATERIALS, VEROCLEAR, Bead, Material, get_material
 from ..network import NODE_KINDS, OVERLAP_RTOL, check_excitation, check_overlaps, describe_bead, validated_layout
 from .kernels import Channels, Contacts, Walls
@@ -80,10 +80,6 @@ def amplitude_range(bead: Bead) -> tuple[float, float]:
     return MIN_AMPLITUDE, hertz_amplitude_limit(bead)
 
 
-def _sound_speed(bead: Bead) -> float:
-    return math.sqrt(bead.material.youngs_modulus / bead.material.density)
-
-
 def _check_dem_excitation(s, bead: Bead, exc) -> None:
     """Refuse a source pulse the DEM cannot resolve (underflow) or the Hertz law cannot describe."""
     lo, hi = amplitude_range(bead)
@@ -91,7 +87,7 @@ def _check_dem_excitation(s, bead: Bead, exc) -> None:
         return
     given = (f"amplitude {exc.amplitude:.3g} N" if exc.given == "amplitude"
              else f"striker velocity {exc.striker_velocity:.3g} m/s")
-    why = (f"above {100 * MAX_SOUND_SPEED_FRACTION:g} % of the beads' sound speed ({_sound_speed(bead):.4g} m/s) "
+    why = (f"above {100 * MAX_SOUND_SPEED_FRACTION:g} % of the beads' sound speed ({bar_sound_speed(bead):.4g} m/s) "
            "the Hertz contact ignores the elastic waves that carry off several % of an impact's energy"
            if exc.amplitude > hi else f"below {lo:g} N the DEM's forces and energies underflow")
     raise ExcitationError(
