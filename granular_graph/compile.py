@@ -47,12 +47,13 @@ from functools import cached_property
 import networkx as nx
 
 from . import coefficients as coef
-from .errors import UnsupportedJunctionError
+from .errors import GranularGraphError, UnsupportedJunctionError
 from .materials import Bead
 from .network import NODE_KINDS, Layout, validated_layout
 from .solitary import log_wave_speed, pulse_width
 
-__all__ = ["Source", "FanOut", "Merge", "Exit", "Recombination", "CompiledScene", "compile_scene", "with_bends",
+__all__ = ["Source", "FanOut", "Merge", "Exit", "Recombination", "CompiledScene", "compile_scene", "calibrated",
+           "with_bends", "COEFFICIENT_LEVELS",
            "MAX_TABULATED_INPUTS"]
 
 MAX_TABULATED_INPUTS = 6
@@ -134,6 +135,9 @@ class Merge:
         of its own bend ("corner fallback").
     table : Recombination
         ``bit mask of incoming positions -> (log T or None, mask of those taking part)``.
+    response : MergeResponse or None
+        The DEM-calibrated response (:mod:`granular_graph.calibration`) that replaces the
+        table and the fallback at the ``"calibrated"`` level; None at the ``"theory"`` level.
     """
 
     node: object
@@ -142,6 +146,7 @@ class Merge:
     bends: tuple
     log_fallback: tuple
     table: "Recombination"
+    response: object = None
 
 
 @dataclass(frozen=True)
@@ -232,6 +237,11 @@ class CompiledScene:
         in topological order.
     from_positions : bool
         False for a scene from :func:`with_bends`, whose bends are not those of its positions.
+    coefficients : str
+        The level of its junction numbers: ``"theory"`` (the seed's quasi-particle rules) or
+        ``"calibrated"`` (measured by the DEM, :mod:`granular_graph.calibration`).
+    calibration : SceneCalibration or None
+        At the calibrated level, what was measured (and which junctions kept the theory).
     """
 
     graph: nx.DiGraph
@@ -241,6 +251,8 @@ class CompiledScene:
     log_width: tuple
     records: tuple
     from_positions: bool = True
+    coefficients: str = "theory"
+    calibration: object = None
 
     # Derived values are cached in the instance (functools.cached_property writes past the frozen
     # __setattr__); they are not fields, so dataclasses.replace() never carries them to another scene.
@@ -301,8 +313,25 @@ class CompiledScene:
 _CHAIN_FIELDS = {t: tuple(f.name for f in fields(t) if f.name.startswith("chain")) for t in (Source, FanOut, Merge, Exit)}
 
 
-def compile_scene(G: nx.DiGraph) -> CompiledScene:
+COEFFICIENT_LEVELS = ("theory", "calibrated")
+"""The junction levels of :func:`compile_scene`."""
+
+
+def compile_scene(G: nx.DiGraph, coefficients: str = "theory", library=None) -> CompiledScene:
     """Validate ``G`` and turn it into a :class:`CompiledScene`.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph
+    coefficients : {"theory", "calibrated"}
+        ``"theory"``: the seed's quasi-particle coefficients and merge rule (the default,
+        for reproducing the seed).  ``"calibrated"``: every fan-out's coefficients and
+        every two-input merge's response measured by small DEM runs of that junction
+        (:func:`granular_graph.calibration.calibrate_scene`); merges of more chains keep
+        the theory.
+    library : JunctionLibrary, optional
+        Where calibrated junctions are kept (default: a
+        :class:`~granular_graph.calibration.JunctionLibrary` on the user cache directory).
 
     Raises
     ------
@@ -317,7 +346,40 @@ def compile_scene(G: nx.DiGraph) -> CompiledScene:
     >>> [type(r).__name__ for r in scene.records].count("Merge")
     1
     """
-    return _Compiler(G, validated_layout(G)).scene()
+    if coefficients not in COEFFICIENT_LEVELS:
+        raise GranularGraphError(f"coefficients must be one of {', '.join(map(repr, COEFFICIENT_LEVELS))}, "
+                                 f"got {coefficients!r}")
+    scene = _Compiler(G, validated_layout(G)).scene()
+    if coefficients == "theory":
+        if library is not None:
+            raise GranularGraphError("library= is for coefficients='calibrated'")
+        return scene
+    return calibrated(scene, library)
+
+
+def calibrated(scene: CompiledScene, library=None) -> CompiledScene:
+    """``scene`` at the calibrated level: its junctions' numbers measured by the DEM (see :func:`compile_scene`)."""
+    from .calibration import JunctionLibrary, calibrate_scene
+
+    if library is None:
+        library = JunctionLibrary()
+    elif not isinstance(library, JunctionLibrary):
+        raise GranularGraphError(f"library must be a JunctionLibrary, got {library!r}")
+    cal = calibrate_scene(scene.graph, library)
+    records = []
+    for r in scene.records:
+        if isinstance(r, FanOut):
+            got = cal.fan_out[r.node]
+            r = replace(r, log_coefficients=tuple(got[scene.edges[o]] for o in r.chains_out))
+        elif isinstance(r, Merge) and r.node in cal.merge:
+            resp = cal.merge[r.node]
+            # the response is keyed by the layout's input order; the record's follows the same
+            # predecessor order (validated_layout), checked here rather than assumed
+            r = replace(r, response=resp)
+        records.append(r)
+    out = replace(scene, records=tuple(records), coefficients="calibrated", calibration=cal)
+    out.__dict__["_layout"] = scene.__dict__.get("_layout")
+    return out
 
 
 def with_bends(scene: CompiledScene, bends: dict) -> CompiledScene:

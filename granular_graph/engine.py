@@ -55,7 +55,7 @@ from .compile import CompiledScene, FanOut, Merge, Source
 from .contact import HERTZ
 
 __all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "Pulses", "arrival", "before", "merge_pulses",
-           "first_out", "leading_pass", "trailing_pass", "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
+           "first_out", "merge_calibrated", "CALIBRATED_REACH", "leading_pass", "trailing_pass", "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
 
 SPEED = HERTZ.speed_exponent
 """The solitary-wave speed grows as F**SPEED (1/6 for Hertz)."""
@@ -85,6 +85,7 @@ class Ops:
 
     scalar = True
     exp = staticmethod(math.exp)
+    log = staticmethod(math.log)
 
     @staticmethod
     def where(c, a, b):
@@ -120,6 +121,7 @@ class Ops:
 class _ArrayOps(Ops):
     scalar = False
     exp = staticmethod(np.exp)
+    log = staticmethod(np.log)
     where = staticmethod(np.where)
     not_ = staticmethod(np.logical_not)
 
@@ -323,20 +325,99 @@ def merge_pulses(p: Pulses, log_duration, log_fallback, table, amplitude_rtol: f
     return out
 
 
+CALIBRATED_REACH = 3.0
+"""Pulse durations of the first pulse within which a calibrated merge pairs the next one (the surfaces' last Delta)."""
+
+
+def merge_calibrated(p: Pulses, log_duration, response, ops: Ops = SCALAR) -> list:
+    """The calibrated merge rule (:mod:`granular_graph.calibration`) of a two-input merge.
+
+    Pulses are taken in order of arrival; the first unused pulse ``a`` pairs with
+    the first unused pulse ``b`` of the other chain arriving within
+    :data:`CALIBRATED_REACH` of a's pulse durations ``tau_a``; the pair leaves as one
+    pulse of ``(F_a + F_b) R(s, Delta)`` at ``t_a + D(s, Delta) tau_a``, with
+    ``s = F_b / (F_a + F_b)`` and ``Delta = (t_b - t_a) / tau_a`` (the surface of
+    a's chain arriving first).  A pulse nobody meets passes alone (``s = 0``).
+
+    Parameters and returns as :func:`merge_pulses` (``response`` a
+    :class:`~granular_graph.calibration.MergeResponse`).  With :data:`ARRAY`, one
+    pulse per chain.
+    """
+    if not ops.scalar:
+        return _merge_calibrated_rows(p, log_duration, response)
+    order = ops.order(p.t, p.lf, p.w)
+    n = len(order)
+    CH = order if p.chain is None else [p.chain[q] for q in order]
+    used = [False] * n
+    out = []
+    for q in range(n):
+        if used[q]:
+            continue
+        i = order[q]
+        ka = CH[q]
+        ta, lfa = p.t[i], p.lf[i]
+        tau = math.exp(log_duration[ka] - lfa * SPEED)
+        partner = None
+        for r in range(q + 1, n):
+            if used[r] or CH[r] == ka:
+                continue
+            if p.t[order[r]] - ta <= CALIBRATED_REACH * tau:
+                partner = r
+            break  # only the first pulse of the other chain can meet a
+        if partner is None:
+            rr, dd, qq = response.alone(ka)
+            out.append((True, lfa + math.log(rr), ta + dd * tau, p.w[i] + WORD_C, (1 << ka, [i]), qq))
+            continue
+        used[partner] = True
+        j = order[partner]
+        fa, fb = math.exp(lfa), math.exp(p.lf[j])
+        rr, dd, qq = response.surfaces[ka].lookup(fb / (fa + fb), (p.t[j] - ta) / tau)
+        out.append((True, math.log(fa + fb) + math.log(rr), ta + dd * tau, p.w[i] + WORD_M,
+                    ((1 << ka) | (1 << CH[partner]), [i, j]), qq))
+    return out
+
+
+def _merge_calibrated_rows(p: Pulses, log_duration, response) -> list:
+    # One pulse per chain, two chains: a is the first to arrive, element by element.
+    first = before(p.t[0], p.lf[0], p.w[0], p.t[1], p.lf[1], p.w[1])
+    ta, tb = np.where(first, p.t[0], p.t[1]), np.where(first, p.t[1], p.t[0])
+    la, lb = np.where(first, p.lf[0], p.lf[1]), np.where(first, p.lf[1], p.lf[0])
+    wa = np.where(first, p.w[0], p.w[1])
+    tau = np.exp(np.where(first, log_duration[0], log_duration[1]) - la * SPEED)
+    fa, fb = np.exp(la), np.exp(lb)
+    s, delta = fb / (fa + fb), (tb - ta) / tau
+    pair = tb - ta <= CALIBRATED_REACH * tau
+    out_lf, out_t, out_q = [], [], []
+    for k in (0, 1):
+        rr, dd, qq = response.surfaces[k].lookup_rows(s, delta)
+        r0, d0, q0 = response.alone(k)
+        out_lf.append(np.where(pair, np.log(fa + fb) + np.log(rr), la + math.log(r0)))
+        out_t.append(np.where(pair, ta + dd * tau, ta + d0 * tau))
+        out_q.append(np.where(pair, qq, q0))
+    lf = np.where(first, out_lf[0], out_lf[1])
+    t = np.where(first, out_t[0], out_t[1])
+    w = wa + np.where(pair, WORD_M, WORD_C)
+    parts = np.where(pair, 3, np.where(first, 1, 2))
+    return [(True, lf, t, w, parts, np.where(first, out_q[0], out_q[1]))]
+
+
 def first_out(outs, ops: Ops = SCALAR):
-    """The leading outgoing pulse: the first to leave among the valid outputs of :func:`merge_pulses`."""
+    """The leading outgoing pulse: the first to leave among the valid outputs of :func:`merge_pulses`.
+
+    Returns the output's fields after ``valid``: ``(lf, t, word, parts)``, and the
+    seen-amplitude offset after them for the outputs of :func:`merge_calibrated`.
+    """
     if ops.scalar:  # every output is valid; the same order, without the per-field selects
         best = outs[0]
         for o in outs[1:]:
             if not before(best[2], best[1], best[3], o[2], o[1], o[3]):
                 best = o
-        return best[1], best[2], best[3], best[4]
-    _, lf, t, w, parts = outs[0]
-    for valid, lf2, t2, w2, parts2 in outs[1:]:
-        take = valid & ops.not_(before(t, lf, w, t2, lf2, w2))
-        lf, t, w, parts = ops.where(take, lf2, lf), ops.where(take, t2, t), ops.where(take, w2, w), \
-            ops.where(take, parts2, parts)
-    return lf, t, w, parts
+        return best[1:]
+    best = list(outs[0][1:])
+    for o in outs[1:]:
+        take = o[0] & ops.not_(before(best[1], best[0], best[2], o[2], o[1], o[3]))
+        best = [ops.where(take, new, old) for new, old in zip(o[1:], best)]
+    return tuple(best)
 
 
 @dataclass(frozen=True)
@@ -351,11 +432,15 @@ class LeadingResult:
         Per :class:`~granular_graph.compile.Exit` record, in record order, ``(lf, t, word)``.
     merges : dict
         ``merge node -> bit mask of the input positions that formed its leading pulse``.
+    shown : dict
+        ``chain -> log of the amplitude seen on it over the one carried`` where they differ
+        (the calibrated merges: a pulse still settling; see :mod:`granular_graph.calibration`).
     """
 
     chains: list
     exits: list
     merges: dict
+    shown: dict
 
 
 def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: float = 1e-6,
@@ -386,7 +471,7 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
     lf: list = [None] * E
     ts: list = [None] * E
     word: list = [None] * E
-    exits, merges = [], {}
+    exits, merges, shown = [], {}, {}
     k_src = 0
 
     def arrive(i):
@@ -404,10 +489,14 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
         elif kind is Merge:
             got = [arrive(i) for i in rec.chains_in]
             p = Pulses([g[1] for g in got], [g[0] for g in got], [g[2] for g in got], None)
-            outs = merge_pulses(p, [log_duration[i] for i in rec.chains_in], rec.log_fallback, rec.table,
-                                amplitude_rtol, merge_window, ops)
             o = rec.chain_out
-            lf[o], ts[o], word[o], merges[rec.node] = first_out(outs, ops)
+            if rec.response is not None:
+                outs = merge_calibrated(p, [log_duration[i] for i in rec.chains_in], rec.response, ops)
+                lf[o], ts[o], word[o], merges[rec.node], shown[o] = first_out(outs, ops)
+            else:
+                outs = merge_pulses(p, [log_duration[i] for i in rec.chains_in], rec.log_fallback, rec.table,
+                                    amplitude_rtol, merge_window, ops)
+                lf[o], ts[o], word[o], merges[rec.node] = first_out(outs, ops)
         elif kind is Source:
             o = rec.chain_out
             lf[o], ts[o] = log_incident[k_src], t0[k_src]
@@ -415,7 +504,7 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
             k_src += 1
         else:  # Exit
             exits.append(arrive(rec.chain_in))
-    return LeadingResult(chains, exits, merges)
+    return LeadingResult(chains, exits, merges, shown)
 
 
 _TIE_LOG = 1e-12  # log amplitudes this close are a tie between coalescing trailing pulses
@@ -433,11 +522,14 @@ class TrailingResult:
         ``merge node -> chain indices`` whose pulses formed its leading outgoing pulse, first arrival first.
     dropped : dict
         Trailing pulses not carried: ``below_prune_rtol``, ``coalesced``, ``over_max_pulses``.
+    shown : dict
+        As :class:`LeadingResult`'s, for the leading pulse of each chain.
     """
 
     chains: list
     merges: dict
     dropped: dict
+    shown: dict
 
 
 def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: float = 1e-6, merge_window: float = 0.1,
@@ -458,6 +550,7 @@ def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: flo
     carried: list = [None] * len(scene.edges)
     dropped = {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0}
     merges: dict = {}
+    shown: dict = {}
 
     def arrive(i):
         out = [(lf, t0, arrival(t0, lf, log_travel[i]), w) for lf, t0, w in departing[i]]
@@ -508,14 +601,20 @@ def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: flo
                     p.lf.append(lf)
                     p.w.append(w)
                     p.chain.append(q)
-            outs = merge_pulses(p, [log_duration[i] for i in rec.chains_in], list(rec.log_fallback),
-                                       rec.table, amplitude_rtol, merge_window)
-            _, who = first_out(outs)[3]
+            if rec.response is not None:
+                outs = merge_calibrated(p, [log_duration[i] for i in rec.chains_in], rec.response)
+            else:
+                outs = merge_pulses(p, [log_duration[i] for i in rec.chains_in], list(rec.log_fallback),
+                                    rec.table, amplitude_rtol, merge_window)
+            lead = first_out(outs)
+            _, who = lead[3]
+            if len(lead) > 4:
+                shown[rec.chain_out] = lead[4]
             merges[rec.node] = tuple(rec.chains_in[p.chain[r]] for r in who)
-            depart(rec.chain_out, [(lf, t, w) for valid, lf, t, w, _ in outs if valid])
+            depart(rec.chain_out, [(o[1], o[2], o[3]) for o in outs if o[0]])
         elif isinstance(rec, Source):
             departing[rec.chain_out] = [(log_incident[k_src], t0[k_src], 0)]
             k_src += 1
         else:
             arrive(rec.chain_in)
-    return TrailingResult(carried, merges, dropped)
+    return TrailingResult(carried, merges, dropped, shown)

@@ -174,7 +174,42 @@ VEROCLEAR = Material(
     ),
 )
 
-MATERIALS: dict[str, Material] = {m.name: m for m in (STEEL_420C, VEROCLEAR)}
+BRASS = Material(
+    "brass",
+    density=8500.0,
+    youngs_modulus=103e9,
+    poisson_ratio=0.34,
+    source="cartridge brass C26000, typical handbook values (ASM Handbook vol. 2: E 110 GPa annealed, "
+           "97-110 GPa; rho 8530 kg/m^3); rounded as granular-chain experiments quote them",
+)
+
+ALUMINIUM_6061 = Material(
+    "aluminium_6061",
+    density=2700.0,
+    youngs_modulus=68.9e9,
+    poisson_ratio=0.33,
+    source="aluminium 6061-T6, ASM Handbook vol. 2 typical values",
+)
+
+PTFE = Material(
+    "ptfe",
+    density=2200.0,
+    youngs_modulus=1.46e9,
+    poisson_ratio=0.46,
+    source="PTFE beads as measured for granular chains: Daraio, Nesterenko, Herbold & Jin, "
+           "Phys. Rev. E 73, 026610 (2006): E = 1.46 GPa, nu = 0.46, rho = 2200 kg/m^3",
+)
+
+SODA_LIME_GLASS = Material(
+    "soda_lime_glass",
+    density=2500.0,
+    youngs_modulus=72e9,
+    poisson_ratio=0.22,
+    source="soda-lime glass, typical handbook values (E 69-74 GPa, nu 0.21-0.23, rho 2440-2520 kg/m^3)",
+)
+
+MATERIALS: dict[str, Material] = {m.name: m for m in (STEEL_420C, VEROCLEAR, BRASS, ALUMINIUM_6061, PTFE,
+                                                      SODA_LIME_GLASS)}
 
 DEFAULT_BEAD = Bead(STEEL_420C, 0.0095)
 """The seed's bead: stainless steel 420C, D = 9.5 mm."""

@@ -204,6 +204,8 @@ def propagate(
     merge_window: float = 0.1,
     prune_rtol: float = 1e-3,
     max_pulses: int = 64,
+    coefficients: str = "theory",
+    library=None,
 ) -> Propagation:
     """Carry pulses through a scene (see the module docstring for the physics).
 
@@ -231,12 +233,23 @@ def propagate(
         Trailing pulses below this fraction of their chain's largest pulse are dropped.
     max_pulses : int
         At most this many pulses per chain (the leading one and the largest others).
+    coefficients : {"theory", "calibrated"}
+        The junction level for a graph (:func:`~granular_graph.compile.compile_scene`); a
+        compiled scene carries its own.
+    library : JunctionLibrary, optional
+        The calibrated level's junction library.
 
     Returns
     -------
     Propagation
     """
-    scene = G if isinstance(G, CompiledScene) else compile_scene(G)
+    if isinstance(G, CompiledScene):
+        if coefficients != G.coefficients and coefficients != "theory":
+            scene = compile_scene(G.graph, coefficients, library)
+        else:
+            scene = G
+    else:
+        scene = compile_scene(G, coefficients, library)
     check_excitation("propagate", amplitude=amplitude, striker_velocity=striker_velocity)
     checks.flag("propagate", "leading_only", leading_only)
     checks.positive("propagate", "amplitude_rtol", amplitude_rtol, allow_zero=True)
@@ -260,15 +273,18 @@ def propagate(
         merges = {rec.node: tuple(scene.edges[rec.chains_in[r]] for r in res.merges[rec.node][1])
                   for rec in scene.records_of(Merge)}
         return _result(scene, carried, incident, True, {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0},
-                       settings, merges)
+                       settings, merges, res.shown)
     res = engine.trailing_pass(scene, [math.log(a) for a, _ in incident.values()], [t for _, t in incident.values()],
                                amplitude_rtol=amplitude_rtol, merge_window=merge_window, prune_rtol=prune_rtol,
                                max_pulses=max_pulses)
     merges = {n: tuple(scene.edges[i] for i in chains) for n, chains in res.merges.items()}
-    return _result(scene, res.chains, incident, False, res.dropped, settings, merges)
+    return _result(scene, res.chains, incident, False, res.dropped, settings, merges, res.shown)
 
 
-def _result(scene, carried, incident, leading_only, dropped, settings, merges) -> Propagation:
+def _result(scene, carried, incident, leading_only, dropped, settings, merges, shown) -> Propagation:
+    if shown:  # the calibrated level: a chain's leading pulse as its chain shows it (engine.LeadingResult.shown)
+        carried = [[(p[0][0] + shown[i],) + tuple(p[0][1:])] + list(p[1:]) if i in shown else p
+                   for i, p in enumerate(carried)]
     exit_rows = []
     for rec in scene.exits:
         lf, _, t1, w = carried[rec.chain_in][0]

@@ -78,5 +78,6 @@ def test_bad_bead_and_unknown_preset_are_refused():
         Bead(STEEL_420C, 0.0)
     with pytest.raises(MaterialError, match="material"):
         Bead("steel", 0.01)
-    with pytest.raises(MaterialError, match="valid presets: steel_420c, veroclear"):
-        get_material("brass")
+    with pytest.raises(MaterialError, match="valid presets: aluminium_6061, brass, ptfe, soda_lime_glass, "
+                                            "steel_420c, veroclear"):
+        get_material("bronze")

@@ -122,7 +122,7 @@ def test_from_spec_explicit_nodes_and_edges():
         ({"network": {"builder": "lens"}}, r"network\.builder = 'lens' is unknown; valid builders: chain"),
         ({"network": {"levels": 2}}, r"network\.builder is missing"),
         ({"network": {"builder": "chain"}, "colour": 1}, r"scene\.colour: unknown key"),
-        ({"network": {"builder": "chain"}, "bead": {"material": "brass"}}, r"bead: unknown material 'brass'"),
+        ({"network": {"builder": "chain"}, "bead": {"material": "bronze"}}, r"bead: unknown material 'bronze'"),
         ({"network": {"builder": "chain"}, "bead": {"size": 1}}, r"bead\.size: unknown key"),
         ({"network": {"builder": "chain"}, "source": {"speed": 1}}, r"source\.speed: unknown key"),
         ({"network": {"builder": "chain"}, "source": {"striker_velocity": -1}}, r"striker_velocity must be"),

@@ -1,0 +1,542 @@
+r"""The DEM-calibrated junction library: what a junction transmits, measured once, reused everywhere.
+
+Contract
+--------
+The ``"calibrated"`` level of the analytic pass replaces the quasi-particle
+theory at every junction with numbers measured by small DEM runs of *that*
+junction -- its kind, its chains' signed bends, beads and bead counts, whether a
+chain ends at an exit, the corner backing, the channel walls and the DEM mode
+(:class:`CalibrationSettings`).  A scene needs exactly the junctions it holds:
+:func:`calibrate_scene` asks the library for each distinct one, and the library
+runs the DEM only for those it has not measured before.
+
+* **Fan-outs** (splits, corners): the junction fed by a settled solitary wave on
+  an entry chain of :data:`ENTRY_BEADS`; its branches as in the scene.  The
+  coefficient of branch j is the seed's segment amplitude on the branch (the
+  exit segment where the branch ends at an exit) over the one on the entry chain.
+* **Two-input merges**: a response surface.  Pulses ``a`` (first to arrive) and
+  ``b`` arrive ``Delta = (t_b - t_a) / tau_a`` apart, ``tau_a`` being a's pulse
+  duration, with ``s = F_b / (F_a + F_b)``.  On a grid of ``s`` in
+  :data:`S_GRID` and ``Delta`` in :data:`DELTA_GRID` (a pair of strikers, the
+  later one delayed) the library records ``R = F_out / (F_a + F_b)``, the seed's
+  amplitude of the leading outgoing pulse, and ``D = (t_out - t_a) / tau_a``,
+  when it leaves the merge bead.  ``s = 0`` is ``a`` alone.  The surface is
+  measured for each order of arrival (once when the merge is symmetric).
+
+Every measurement uses the DEM's own leading-pulse convention (the analytic
+expectation of the run sets its detection threshold), so the library measures
+what a full DEM run of a scene measures.  The Hertz chain has no force scale,
+so one amplitude (:data:`CALIBRATION_AMPLITUDE`) gives the coefficients at all.
+
+The cache
+---------
+One JSON file per measured junction under the cache directory (default
+:func:`default_cache_dir`), named by the SHA-256 of the canonical key: every
+input that changes the answer -- the junction, the DEM settings, the grids and
+:data:`CALIBRATION_VERSION` -- and nothing else.  A file that does not parse,
+holds another key, fails its checksum or holds a non-finite number is measured
+again and rewritten (with a warning), never trusted.  Writes are atomic.
+
+Examples
+--------
+>>> import tempfile
+>>> from granular_graph.topologies import corner
+>>> lib = JunctionLibrary(tempfile.mkdtemp(), CalibrationSettings(mode="2d"))
+>>> cal = calibrate_scene(corner(45.0, 20, 20), lib)
+>>> (lt,) = cal.fan_out["corner"].values()
+>>> import math
+>>> 0.6 < math.exp(lt) < 0.7, lib.stats.runs
+(True, 1)
+>>> cal = calibrate_scene(corner(45.0, 20, 20), lib)     # from the cache
+>>> lib.stats.runs, lib.stats.hits
+(1, 1)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+import time
+import warnings
+from bisect import bisect_right
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+
+from . import checks
+from .errors import GranularGraphError
+from .materials import VEROCLEAR, Bead, Material
+from .network import NODE_KINDS, validate, validated_layout
+
+__all__ = ["CalibrationSettings", "JunctionLibrary", "LibraryStats", "MergeSurface", "SceneCalibration",
+           "calibrate_scene", "default_cache_dir", "CALIBRATION_VERSION", "S_GRID", "DELTA_GRID", "ENTRY_BEADS",
+           "CALIBRATION_AMPLITUDE", "MIN_SOURCE_BEADS"]
+
+CALIBRATION_VERSION = 2
+"""Bumped whenever a measurement changes; part of every cache key."""
+
+ENTRY_BEADS = 20
+"""Beads of the entry chain of a fan-out run: the wave reaching the junction is settled."""
+
+MIN_SOURCE_BEADS = 12
+"""A merge run's striker chains have the scene's bead count, at least this (a struck pulse settles in ~10 beads)."""
+
+CALIBRATION_AMPLITUDE = 40.0
+"""N: the incident amplitude of every run (the Hertz chain has no force scale)."""
+
+S_GRID = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+"""``s = F_b / (F_a + F_b)`` of a merge surface (0: a alone)."""
+
+DELTA_GRID = (0.0, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0)
+"""``Delta = (t_b - t_a) / tau_a`` of a merge surface; beyond the last, ``b`` no longer meets ``a``."""
+
+SETTLE_BEADS = 20
+"""A merge run inside a network extends its outgoing chain by this many beads to see the pulse settle."""
+SETTLE_SEGMENT = 5  # the last beads of the extended chain: the settled amplitude
+_ALONE_DELAY = 8.0  # pulse durations: b this late leaves a alone through the merge
+
+
+def default_cache_dir() -> Path:
+    """Where the library keeps its measurements unless told otherwise.
+
+    ``$GRANULAR_GRAPH_CACHE`` if set, else ``$XDG_CACHE_HOME/granular-graph/junctions``,
+    else ``~/.cache/granular-graph/junctions``.
+    """
+    env = os.environ.get("GRANULAR_GRAPH_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "granular-graph" / "junctions"
+
+
+@dataclass(frozen=True)
+class CalibrationSettings:
+    """The DEM the library reproduces (see :func:`~granular_graph.dem.simulate.simulate`).
+
+    Attributes
+    ----------
+    mode : {"3d", "2d"}
+    exit : {"free", "sensor", "extend"}
+        How a chain ending at an exit is measured (a chain ending at a junction is
+        always measured with its far end extended, as inside a network).
+    wall : Material
+    corner_backing : bool
+    extension_beads : int
+    """
+
+    mode: str = "3d"
+    exit: str = "free"
+    wall: Material = VEROCLEAR
+    corner_backing: bool = True
+    extension_beads: int = 5
+
+    def __post_init__(self):
+        from .dem.geometry import EXITS, MODES
+
+        if self.mode not in MODES:
+            raise GranularGraphError(f"calibration: mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.exit not in EXITS:
+            raise GranularGraphError(f"calibration: exit must be one of {', '.join(EXITS)}, got {self.exit!r}")
+        if not isinstance(self.wall, Material):
+            raise GranularGraphError(f"calibration: wall must be a Material, got {self.wall!r}")
+        checks.flag("calibration", "corner_backing", self.corner_backing)
+        checks.integer("calibration", "extension_beads", self.extension_beads, low=1)
+
+    def key(self) -> dict:
+        return {"mode": self.mode, "exit": self.exit, "wall": asdict(self.wall), "corner_backing": self.corner_backing,
+                "extension_beads": self.extension_beads}
+
+    def simulate_options(self, exit_mode: str) -> dict:
+        return {"mode": self.mode, "exit": exit_mode, "wall": self.wall, "corner_backing": self.corner_backing,
+                "extension_beads": self.extension_beads, "progress": False}
+
+
+@dataclass
+class LibraryStats:
+    """What a library did: junction measurements run and their DEM runs, cache hits, seconds spent."""
+
+    runs: int = 0
+    dem_runs: int = 0
+    hits: int = 0
+    rebuilt: int = 0
+    seconds: float = 0.0
+
+    def describe(self) -> str:
+        return (f"{self.runs} junction measurement(s) ({self.dem_runs} DEM runs, {self.seconds:.2f} s), "
+                f"{self.hits} from the cache" + (f", {self.rebuilt} corrupted entries rebuilt" if self.rebuilt else ""))
+
+
+def _bead_key(b: Bead) -> list:
+    m = b.material
+    return [m.name, repr(float(m.density)), repr(float(m.youngs_modulus)), repr(float(m.poisson_ratio)),
+            repr(float(b.diameter))]
+
+
+def _digest(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class MergeSurface:
+    """The leading outgoing pulse of a two-input merge over ``(s, Delta)`` (module docstring).
+
+    Attributes
+    ----------
+    r, d, q : tuple of tuple of float
+        ``r[i][j]``, ``d[i][j]`` and ``q[i][j]`` at ``S_GRID[i]``, ``DELTA_GRID[j]``: the
+        carried amplitude over ``F_a + F_b``, the departure delay over ``tau_a``, and the
+        log of the amplitude seen on the outgoing chain over the carried one.
+    """
+
+    r: tuple
+    d: tuple
+    q: tuple
+
+    def lookup(self, s: float, delta: float) -> tuple[float, float, float]:
+        """Bilinear ``(R, D, Q)`` at ``(s, delta)``; beyond the grid's last ``s`` it extrapolates linearly.
+
+        Examples
+        --------
+        >>> flat = tuple((0.5,) * len(DELTA_GRID) for s in S_GRID)
+        >>> m = MergeSurface(tuple((1.0 - s,) * len(DELTA_GRID) for s in S_GRID), flat, flat)
+        >>> [round(x, 12) for x in m.lookup(0.25, 0.7)]
+        [0.75, 0.5, 0.5]
+        """
+        i = min(max(bisect_right(S_GRID, s) - 1, 0), len(S_GRID) - 2)
+        j = min(max(bisect_right(DELTA_GRID, delta) - 1, 0), len(DELTA_GRID) - 2)
+        u = (s - S_GRID[i]) / (S_GRID[i + 1] - S_GRID[i])
+        v = min(max((delta - DELTA_GRID[j]) / (DELTA_GRID[j + 1] - DELTA_GRID[j]), 0.0), 1.0)
+
+        def at(t):
+            lo = t[i][j] + v * (t[i][j + 1] - t[i][j])
+            hi = t[i + 1][j] + v * (t[i + 1][j + 1] - t[i + 1][j])
+            return lo + u * (hi - lo)
+
+        return at(self.r), at(self.d), at(self.q)
+
+    def lookup_rows(self, s, delta):
+        """:meth:`lookup` on numpy rows (the batched pass): the same arithmetic, element by element."""
+        s, delta = np.asarray(s, dtype=float), np.asarray(delta, dtype=float)
+        i = np.clip(np.searchsorted(S_GRID, s, side="right") - 1, 0, len(S_GRID) - 2)
+        j = np.clip(np.searchsorted(DELTA_GRID, delta, side="right") - 1, 0, len(DELTA_GRID) - 2)
+        sg, dg = np.asarray(S_GRID), np.asarray(DELTA_GRID)
+        u = (s - sg[i]) / (sg[i + 1] - sg[i])
+        v = np.clip((delta - dg[j]) / (dg[j + 1] - dg[j]), 0.0, 1.0)
+        out = []
+        for t in (np.asarray(self.r), np.asarray(self.d), np.asarray(self.q)):
+            lo = t[i, j] + v * (t[i, j + 1] - t[i, j])
+            hi = t[i + 1, j] + v * (t[i + 1, j + 1] - t[i + 1, j])
+            out.append(lo + u * (hi - lo))
+        return tuple(out)
+
+
+@dataclass(frozen=True)
+class MergeResponse:
+    """The calibrated response of one two-input merge: a surface per order of arrival.
+
+    ``surfaces[p]`` is the surface when input position ``p`` arrives first.
+    """
+
+    surfaces: tuple
+
+    def alone(self, p: int) -> tuple[float, float, float]:
+        """``(R, D, Q)`` of input ``p`` passing alone (``s = 0``)."""
+        m = self.surfaces[p]
+        return m.r[0][0], m.d[0][0], m.q[0][0]
+
+
+@dataclass
+class SceneCalibration:
+    """What a scene's junctions measured: per fan-out node its log coefficients, per merge its response."""
+
+    fan_out: dict = field(default_factory=dict)
+    merge: dict = field(default_factory=dict)
+    uncalibrated: dict = field(default_factory=dict)  # node -> why the theory stays (e.g. a merge of 3 chains)
+
+
+class JunctionLibrary:
+    """Measured junctions, on disk and in memory.
+
+    Parameters
+    ----------
+    cache : str or Path, optional
+        Directory of the on-disk cache (default :func:`default_cache_dir`); ``False``: memory only.
+    settings : CalibrationSettings, optional
+    """
+
+    def __init__(self, cache=None, settings: CalibrationSettings | None = None):
+        self.settings = settings or CalibrationSettings()
+        if not isinstance(self.settings, CalibrationSettings):
+            raise GranularGraphError(f"settings must be a CalibrationSettings, got {self.settings!r}")
+        self.dir = None if cache is False else Path(default_cache_dir() if cache is None else cache)
+        self.memory: dict = {}
+        self.stats = LibraryStats()
+
+    # -- the cache --------------------------------------------------------------------------------
+    def _path(self, digest: str) -> Path:
+        return self.dir / f"{digest}.json"
+
+    def _load(self, key: dict, digest: str):
+        if self.dir is None:
+            return None
+        p = self._path(digest)
+        if not p.exists():
+            return None
+        try:
+            doc = json.loads(p.read_text())
+            ok = doc["key"] == key and doc["checksum"] == _digest(doc["value"]) and _finite(doc["value"])
+        except (OSError, ValueError, KeyError, TypeError):
+            ok = False
+        if not ok:
+            warnings.warn(f"junction cache entry {p} is corrupted; measuring it again", RuntimeWarning, stacklevel=3)
+            self.stats.rebuilt += 1
+            return None
+        return doc["value"]
+
+    def _store(self, key: dict, digest: str, value) -> None:
+        if self.dir is None:
+            return
+        self.dir.mkdir(parents=True, exist_ok=True)
+        doc = {"key": key, "checksum": _digest(value), "value": value}
+        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".tmp-", suffix=".json")
+        try:
+            with os.fdopen(fd, "w") as f:
+                json.dump(doc, f)
+            os.replace(tmp, self._path(digest))
+        except BaseException:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+            raise
+
+    def get(self, key: dict, measure):
+        """The value of ``key``: from memory, the disk, or ``measure()`` (then stored)."""
+        key = {"version": CALIBRATION_VERSION, "dem": self.settings.key(), **key}
+        digest = _digest(key)
+        if digest in self.memory:
+            self.stats.hits += 1
+            return self.memory[digest]
+        value = self._load(key, digest)
+        if value is None:
+            t0 = time.perf_counter()
+            value = measure()
+            self.stats.seconds += time.perf_counter() - t0
+            self.stats.runs += 1
+            self._store(key, digest, value)
+        else:
+            self.stats.hits += 1
+        self.memory[digest] = value
+        return value
+
+    # -- measurements -----------------------------------------------------------------------------
+    def _simulate(self, G, exit_mode: str):
+        from .dem import simulate
+        from .propagation import propagate
+
+        self.stats.dem_runs += 1
+        return simulate(G, expected=propagate(G), max_bead_steps=None,
+                        **self.settings.simulate_options(exit_mode))
+
+    def fan_out(self, spec: dict) -> tuple:
+        """Log coefficients of a fan-out ``spec`` (see :func:`calibrate_scene`), one per branch."""
+        return tuple(self.get({"junction": "fan_out", **spec}, lambda: self._measure_fan_out(spec)))
+
+    def merge_surface(self, spec: dict) -> MergeSurface:
+        """The surface of a two-input merge ``spec`` whose input 0 arrives first."""
+        value = self.get({"junction": "merge", "s_grid": list(S_GRID), "delta_grid": list(DELTA_GRID), **spec},
+                         lambda: self._measure_merge(spec))
+        return MergeSurface(*(tuple(map(tuple, value[k])) for k in ("r", "d", "q")))
+
+    def _measure_fan_out(self, spec: dict) -> list:
+        from .dem.analysis import chain_amplitude, exit_amplitude
+
+        G = _fan_out_graph(spec)
+        ends = spec["ends"]
+        out = [None] * len(ends)
+        for mode in sorted(set(ends)):
+            res = self._simulate(G, "extend" if mode == "junction" else self.settings.exit)
+            f_in = chain_amplitude(res, "source", "j")
+            for q, e in enumerate(ends):
+                if e == mode:
+                    f = exit_amplitude(res, f"o.{q}") if e == "exit" else chain_amplitude(res, "j", f"o.{q}")
+                    out[q] = math.log(f / f_in) if f > 0 and f_in > 0 else math.nan
+        if not _finite(out):
+            raise GranularGraphError(f"calibration: a fan-out run gave no pulse on a branch ({spec})")
+        return out
+
+    def _measure_merge(self, spec: dict) -> dict:
+        from .compile import compile_scene
+        from .dem.analysis import exit_amplitude, segment_amplitude
+        from .engine import SPEED, arrival
+
+        inside = spec["end"] == "junction"
+        exit_mode = "extend" if inside else self.settings.exit
+        r, d, qq = ([[0.0] * len(DELTA_GRID) for _ in S_GRID] for _ in range(3))
+        n_out = spec["n_out"]
+        # Inside a network the outgoing chain is run SETTLE_BEADS longer: what its first n_out beads
+        # show is the amplitude seen on the scene's chain; what the far beads show is the solitary
+        # wave the pulse becomes -- the amplitude carried to the next junction (a pair of pulses
+        # arriving apart leaves as a broad pulse that grows by up to a quarter over ~15 beads).
+        base = _merge_graph(spec, extra=SETTLE_BEADS if inside else 0)
+        scene = compile_scene(base)
+        ia, ib = (scene.edges.index((f"s.{q}", "m")) for q in (0, 1))
+        tau_a1 = math.exp(scene.log_duration[ia])  # at 1 N
+        n_a = base.edges["s.0", "m"]["n_beads"]
+        bead_a = base.edges["s.0", "m"].get("bead") or base.graph["bead"]
+
+        def run(fa, fb, delta):
+            G = base.copy()
+            tau = tau_a1 * fa ** -SPEED
+            ta = arrival(0.0, math.log(fa), scene.log_travel[ia])
+            tb0 = arrival(0.0, math.log(fb), scene.log_travel[ib])
+            lag = ta + delta * tau - tb0  # when b must start for its pulse to arrive delta * tau after a's
+            G.nodes["s.0"].update(amplitude=fa, time=max(0.0, -lag))
+            G.nodes["s.1"].update(amplitude=fb, time=max(0.0, lag))
+            res = self._simulate(G, exit_mode)
+            if inside:
+                peaks = res.chain_peaks("m", "o")[0]
+                seen = segment_amplitude(peaks[:n_out]) if n_out else res.node_peak("m")[0]
+                f_out = float(np.mean(peaks[-SETTLE_SEGMENT:]))
+            else:
+                seen = f_out = exit_amplitude(res, "o")
+            # a's arrival at the merge bead on the DEM's clock: its peak at a settled bead of its chain
+            # plus the analytic travel over the rest (the bead next to the merge may see reflections)
+            k = min(5, n_a - 1)
+            t_k = res.chain_peaks("s.0", "m")[1][k]
+            spacing = bead_a.diameter
+            t_a = t_k + (n_a - k) * spacing / _speed(bead_a, fa)
+            t_out = res.node_peak("m")[1]
+            return f_out, (t_out - t_a) / tau, math.log(seen / f_out) if seen > 0 and f_out > 0 else math.nan
+
+        F = CALIBRATION_AMPLITUDE
+        f_out, dd, q = run(F, F * 1e-3, _ALONE_DELAY)  # b late and tiny: a alone
+        for j in range(len(DELTA_GRID)):
+            r[0][j], d[0][j], qq[0][j] = f_out / F, dd, q
+        for i, s in enumerate(S_GRID[1:], start=1):
+            fa, fb = (F, F * s / (1 - s)) if s <= 0.5 else (F * (1 - s) / s, F)
+            for j, delta in enumerate(DELTA_GRID):
+                f_out, dd, q = run(fa, fb, delta)
+                r[i][j], d[i][j], qq[i][j] = f_out / (fa + fb), dd, q
+        value = {"r": r, "d": d, "q": qq}
+        if not _finite(value):
+            raise GranularGraphError(f"calibration: a merge run gave no outgoing pulse ({spec})")
+        return value
+
+
+def _speed(bead: Bead, f: float) -> float:
+    from .solitary import wave_speed
+
+    return float(wave_speed(bead, f))
+
+
+def _finite(value) -> bool:
+    if isinstance(value, dict):
+        return all(_finite(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return all(_finite(v) for v in value)
+    return isinstance(value, (int, float)) and math.isfinite(value)
+
+
+# -- the small scenes ------------------------------------------------------------------------------
+
+def _bead(k) -> Bead:
+    name, rho, e, nu, dia = k
+    return Bead(Material(name, density=float(rho), youngs_modulus=float(e), poisson_ratio=float(nu)), float(dia))
+
+
+def _fan_out_graph(spec: dict) -> nx.DiGraph:
+    from .builders import add_chain
+
+    b_in = _bead(spec["bead_in"])
+    G = nx.DiGraph(bead=b_in, name="calibration fan-out")
+    G.add_node("source", kind="source", pos=(0.0, 0.0))
+    add_chain(G, "source", 0.0, ENTRY_BEADS, spec["kind"], node="j", junction_bead=_bead(spec["bead_node"]))
+    for q, (bend, bk, n) in enumerate(zip(spec["bends"], spec["beads_out"], spec["n_out"])):
+        b = _bead(bk)
+        add_chain(G, "j", float(bend), n, "exit", node=f"o.{q}", bead=b, junction_bead=b, attrs={"r": 0.0})
+    return validate(G)
+
+
+def _merge_graph(spec: dict, extra: int = 0) -> nx.DiGraph:
+    from .builders import add_chain
+
+    b_out = _bead(spec["bead_out"])
+    G = nx.DiGraph(bead=b_out, name="calibration merge")
+    G.add_node("m", kind="merge", pos=(0.0, 0.0), bead=_bead(spec["bead_node"]))
+    for q, (bend, bk, n) in enumerate(zip(spec["bends"], spec["beads_in"], spec["n_in"])):
+        b = _bead(bk)
+        # The chain arrives at the merge heading -bend, so that it turns by +bend into the outgoing chain.
+        add_chain(G, "m", math.pi - float(bend), max(int(n), MIN_SOURCE_BEADS), "source", node=f"s.{q}",
+                  incoming=True, bead=b, junction_bead=b, attrs={"time": 0.0})
+    add_chain(G, "m", 0.0, spec["n_out"] + extra, "exit", node="o", attrs={"r": 0.0})
+    return validate(G)
+
+
+# -- a scene's junctions ---------------------------------------------------------------------------
+
+def _signed_turn(L, a, n, b) -> float:
+    (x0, y0), (x1, y1), (x2, y2) = L.pos[a], L.pos[n], L.pos[b]
+    ux, uy, vx, vy = x1 - x0, y1 - y0, x2 - x1, y2 - y1
+    return math.atan2(ux * vy - uy * vx, ux * vx + uy * vy)
+
+
+def _round(x: float) -> float:
+    return round(float(x), 9)  # nrad: round-off of positions is one junction
+
+
+def _mirrored(bends: list) -> list:
+    """The junction's bends up to a mirror image (which transmits the same): the first nonzero one >= 0."""
+    first = next((b for b in bends if b != 0.0), 0.0)
+    return [-b for b in bends] if first < 0 else bends
+
+
+def calibrate_scene(G, library: JunctionLibrary) -> SceneCalibration:
+    """Measure (or fetch) every junction of scene ``G``: exactly those it holds, each distinct one once.
+
+    Parameters
+    ----------
+    G : networkx.DiGraph or CompiledScene
+    library : JunctionLibrary
+
+    Returns
+    -------
+    SceneCalibration
+        Fan-outs and two-input merges calibrated; merges of more chains keep the theory
+        (listed in ``uncalibrated`` with the reason).
+    """
+    graph = getattr(G, "graph", G) if not isinstance(G, nx.DiGraph) else G
+    L = validated_layout(graph)
+    cal = SceneCalibration()
+    exits = {n for n in L.order if L.kind[n] == "exit"}
+    for n in L.order:
+        role = NODE_KINDS[L.kind[n]].role
+        if role == "fan_out":
+            (p,) = L.pred[n]
+            outs = L.succ[n]
+            spec = {"kind": L.kind[n], "bends": _mirrored([_round(_signed_turn(L, p, n, s)) for s in outs]),
+                    "bead_in": _bead_key(L.edge_bead[p, n]), "bead_node": _bead_key(L.node_bead[n]),
+                    "beads_out": [_bead_key(L.edge_bead[n, s]) for s in outs],
+                    "n_out": [L.n_beads[n, s] for s in outs],
+                    "ends": ["exit" if s in exits else "junction" for s in outs]}
+            cal.fan_out[n] = dict(zip(((n, s) for s in outs), library.fan_out(spec)))
+        elif role == "merge":
+            ins, (o,) = L.pred[n], L.succ[n]
+            if len(ins) != 2:
+                cal.uncalibrated[n] = f"a merge of {len(ins)} chains (the library measures two-input merges)"
+                continue
+            surfaces = []
+            for order in ((0, 1), (1, 0)):
+                q = [ins[k] for k in order]
+                spec = {"bends": _mirrored([_round(_signed_turn(L, p, n, o)) for p in q]),
+                        "beads_in": [_bead_key(L.edge_bead[p, n]) for p in q], "bead_node": _bead_key(L.node_bead[n]),
+                        "bead_out": _bead_key(L.edge_bead[n, o]), "n_in": [L.n_beads[p, n] for p in q],
+                        "n_out": L.n_beads[n, o], "end": "exit" if o in exits else "junction"}
+                surfaces.append(library.merge_surface(spec))
+            cal.merge[n] = MergeResponse(tuple(surfaces))
+    return cal

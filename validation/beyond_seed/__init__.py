@@ -1,0 +1,1 @@
+"""Beyond the seed's network: the analytic levels against the DEM on every topology class."""
