@@ -23,11 +23,13 @@ resume``), and a warning is one line ``granular-graph: warning: ...``.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
 import networkx as nx
 
+from . import checks
 from .errors import GranularGraphError
 from .propagation import Propagation, propagate
 from .topologies import load_scene, paper_network
@@ -66,6 +68,12 @@ def _parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("predict", help="analytic pass over a scene file")
     pr.add_argument("scene", metavar="SCENE.toml")
     excitation(pr)
+    pr.add_argument("--fidelity", choices=("theory", "calibrated", "auto", "dem"), default="theory",
+                    help="the seed's rules (default), DEM-calibrated junctions, the cheapest level whose measured "
+                         "error meets --tolerance, or the DEM itself")
+    pr.add_argument("--tolerance", type=float, default=0.05, metavar="FRACTION",
+                    help="the error --fidelity auto must meet (default 0.05)")
+    pr.add_argument("--cache", metavar="DIR", help="the calibrated junction library (default: the user cache)")
     de = sub.add_parser("demo", help="the seed's paper network, N = 4, alpha = 35 degrees")
     excitation(de)
     de.add_argument("--no-dem", action="store_true", help="skip the DEM column")
@@ -219,7 +227,7 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
     for s, (a, t) in result.incident.items():
         lines.append(f"incident at {s}: {a:.6g} N at t = {t * 1e6:.6g} us")
     lines.append("leading pulse at every exit:")
-    rows = [("node", "r", "amplitude_N", "log_amplitude", "time_us", "path")]
+    rows = [("node", "r", "amplitude_N", "log_amplitude", "time_us", "path", "flag")]
     for row in result.exits:
         rows.append(
             (
@@ -229,8 +237,12 @@ def format_table(G: nx.DiGraph, result: Propagation) -> str:
                 f"{row.log_amplitude:.6f}",
                 f"{row.time * 1e6:.2f}",
                 " ".join(f"{k}{v}" for k, v in row.path.items()),
+                "" if not row.flags else "! " + ",".join(sorted({f.condition for f in row.flags}))
+                + ("" if math.isinf(row.expected_error) else f" ~{100 * row.expected_error:.2g}%"),
             )
         )
+    if not any(row.flags for row in result.exits):
+        rows = [r[:-1] for r in rows]  # the flag column only when an exit has one
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     return "\n".join(lines)
@@ -413,6 +425,71 @@ def _run_screen(args) -> int:
     return 0
 
 
+def _library(args):
+    from .calibration import JunctionLibrary
+
+    return JunctionLibrary(args.cache) if args.cache else JunctionLibrary()
+
+
+def _bound(result) -> float:
+    return max((row.expected_error for row in result.exits), default=0.0)
+
+
+def _by_fidelity(G, args, kw):
+    """The pass at --fidelity (calibrated or auto): ``(result, (level, why))``."""
+    from .envelope import choose_fidelity
+
+    checks.finite_number("predict", "--tolerance", args.tolerance, low=0.0, high=1.0, inclusive=(False, True),
+                         error=_UsageError)
+    if args.fidelity == "calibrated":
+        lib = _library(args)
+        result = propagate(G, coefficients="calibrated", library=lib, **kw)
+        return result, ("calibrated", f"as asked; {lib.stats.describe()}")
+    theory = propagate(G, **kw)
+    bounds = {"theory": _bound(theory)}
+    if bounds["theory"] <= args.tolerance:
+        return theory, choose_fidelity(bounds, args.tolerance)
+    lib = _library(args)
+    cal = propagate(G, coefficients="calibrated", library=lib, **kw)
+    bounds["calibrated"] = _bound(cal)
+    level, why = choose_fidelity(bounds, args.tolerance)
+    why += f" (junction library: {lib.stats.describe()})"
+    return (theory if level == "theory" else cal), (level, why)
+
+
+def _print_dem_level(G, args, choice) -> int:
+    from .dem import simulate
+
+    expected = propagate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity)
+    res = simulate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity, expected=expected)
+    rows = res.exits_table()
+    if args.json:
+        _dump({"scene": str(G.graph.get("name", "scene")), "fidelity": {"level": "dem", "why": choice[1]},
+               "exits": rows})
+        return 0
+    print(f"fidelity: dem ({choice[1]})")
+    print(f"scene: {G.graph.get('name', 'scene')}")
+    print("leading pulse at every exit (DEM, 3d; times on the DEM's clock):")
+    for row in rows:
+        amp = "-" if row["amplitude"] is None else f"{row['amplitude']:.6g}"
+        t = "-" if row["time"] is None else f"{row['time'] * 1e6:.2f}"
+        print(f"{row['node']}  amplitude_N {amp}  time_us {t}")
+    return 0
+
+
+def _warn_exits(result, scene) -> None:
+    """One line when exits are outside the envelope of the level they were computed at."""
+    flagged = [row for row in result.exits if row.flags]
+    if not flagged:
+        return
+    worst = max(flagged, key=lambda r: r.expected_error)
+    err = "not measured" if math.isinf(worst.expected_error) else f"up to {100 * worst.expected_error:.3g} %"
+    target = f"granular-graph compare {scene}" if scene else "granular-graph compare"
+    _warn(f"{len(flagged)} of {len(result.exits)} exits crossed junctions outside the envelope of the "
+          f"{result.coefficients} level (expected error {err}; e.g. {worst.flags[0].junction!r}: "
+          f"{worst.flags[0].message}); check with {target} or --fidelity auto")
+
+
 def _run(args) -> int:
     if args.command == "validate":
         return _run_validate(args)
@@ -426,12 +503,15 @@ def _run(args) -> int:
         G = paper_network(4, alpha_deg=35.0)
     else:
         G = load_scene(args.scene)
-    result = propagate(
-        G,
-        amplitude=args.amplitude,
-        striker_velocity=args.striker_velocity,
-        leading_only=not args.trailing,
-    )
+    choice = None
+    kw = dict(amplitude=args.amplitude, striker_velocity=args.striker_velocity, leading_only=not args.trailing)
+    fidelity = getattr(args, "fidelity", "theory")
+    if fidelity == "theory":
+        result = propagate(G, **kw)
+    else:
+        result, choice = _by_fidelity(G, args, kw)
+        if choice[0] == "dem":
+            return _print_dem_level(G, args, choice)
     if args.plot:
         from .plotting import plot_network
 
@@ -450,12 +530,17 @@ def _run(args) -> int:
                             leading_only=not args.trailing)
     for flag in result.flags:  # outside the envelope in which the pass was checked: say so, on stderr
         _warn(flag)
+    _warn_exits(result, getattr(args, "scene", None))
     if args.json:
         payload = {"scene": str(G.graph.get("name", "scene")), **result.to_dict()}
+        if choice is not None:
+            payload["fidelity"] = {"level": choice[0], "why": choice[1]}
         if cv is not None:
             payload["dem"] = cv.to_dict()
         _dump(payload)
     else:
+        if choice is not None:
+            print(f"fidelity: {choice[0]} ({choice[1]})")
         print(format_table(G, result))
         if cv is not None:
             from .compare import format_comparison

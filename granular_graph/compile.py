@@ -351,9 +351,7 @@ def compile_scene(G: nx.DiGraph, coefficients: str = "theory", library=None) -> 
                                  f"got {coefficients!r}")
     scene = _Compiler(G, validated_layout(G)).scene()
     if coefficients == "theory":
-        if library is not None:
-            raise GranularGraphError("library= is for coefficients='calibrated'")
-        return scene
+        return scene  # (a library is only read at the calibrated level)
     return calibrated(scene, library)
 
 

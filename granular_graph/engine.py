@@ -356,7 +356,7 @@ def merge_calibrated(p: Pulses, log_duration, response, ops: Ops = SCALAR) -> li
         i = order[q]
         ka = CH[q]
         ta, lfa = p.t[i], p.lf[i]
-        tau = math.exp(log_duration[ka] - lfa * SPEED)
+        tau = _exp(log_duration[ka] - lfa * SPEED)
         partner = None
         for r in range(q + 1, n):
             if used[r] or CH[r] == ka:
@@ -366,15 +366,25 @@ def merge_calibrated(p: Pulses, log_duration, response, ops: Ops = SCALAR) -> li
             break  # only the first pulse of the other chain can meet a
         if partner is None:
             rr, dd, qq = response.alone(ka)
-            out.append((True, lfa + math.log(rr), ta + dd * tau, p.w[i] + WORD_C, (1 << ka, [i]), qq))
+            out.append((True, lfa + _log(rr), ta + dd * tau, p.w[i] + WORD_C, (1 << ka, [i]), qq))
             continue
         used[partner] = True
         j = order[partner]
-        fa, fb = math.exp(lfa), math.exp(p.lf[j])
+        fa, fb = _exp(lfa), _exp(p.lf[j])
         rr, dd, qq = response.surfaces[ka].lookup(fb / (fa + fb), (p.t[j] - ta) / tau)
-        out.append((True, math.log(fa + fb) + math.log(rr), ta + dd * tau, p.w[i] + WORD_M,
+        out.append((True, _log(fa + fb) + _log(rr), ta + dd * tau, p.w[i] + WORD_M,
                     ((1 << ka) | (1 << CH[partner]), [i, j]), qq))
     return out
+
+
+def _log(x: float) -> float:
+    # numpy's log and exp, also for one number: math's may differ from them in the last bit, and the
+    # batched pass must agree with the scalar one bit for bit
+    return float(np.log(x))
+
+
+def _exp(x: float) -> float:
+    return float(np.exp(x))
 
 
 def _merge_calibrated_rows(p: Pulses, log_duration, response) -> list:
@@ -391,7 +401,7 @@ def _merge_calibrated_rows(p: Pulses, log_duration, response) -> list:
     for k in (0, 1):
         rr, dd, qq = response.surfaces[k].lookup_rows(s, delta)
         r0, d0, q0 = response.alone(k)
-        out_lf.append(np.where(pair, np.log(fa + fb) + np.log(rr), la + math.log(r0)))
+        out_lf.append(np.where(pair, np.log(fa + fb) + np.log(rr), la + _log(r0)))
         out_t.append(np.where(pair, ta + dd * tau, ta + d0 * tau))
         out_q.append(np.where(pair, qq, q0))
     lf = np.where(first, out_lf[0], out_lf[1])

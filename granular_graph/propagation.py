@@ -68,6 +68,7 @@ import networkx as nx
 from . import checks, engine
 from .compile import CompiledScene, Merge, compile_scene
 from .excitation import DEFAULT_STRIKER_VELOCITY, MAX_SOUND_SPEED_FRACTION, hertz_amplitude_limit, resolve_source
+from .envelope import exit_flags, expected_error
 from .network import check_excitation
 
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY",
@@ -116,9 +117,12 @@ class ExitRow:
     log_amplitude: float
     time: float
     path: dict[str, int]
+    flags: tuple = ()
+    expected_error: float = 0.0
 
     def to_dict(self) -> dict:
-        """JSON-ready dict; the node id printed as a string."""
+        """JSON-ready dict; the node id printed as a string.  ``expected_error`` is None where
+        a flag's error was not measured."""
         return {
             "node": str(self.node),
             "pos": list(self.pos),
@@ -127,6 +131,8 @@ class ExitRow:
             "log_amplitude": self.log_amplitude,
             "time": self.time,
             "path": dict(self.path),
+            "flags": [f.to_dict() for f in self.flags],
+            "expected_error": None if math.isinf(self.expected_error) else self.expected_error,
         }
 
 
@@ -153,7 +159,12 @@ class Propagation:
         The tolerances used.
     flags : tuple of str
         Where the scene leaves the envelope in which the pass was checked against the
-        DEM (:func:`envelope_flags`); empty inside it.
+        DEM (:func:`envelope_flags`); empty inside it.  Per exit, ``ExitRow.flags`` holds
+        the :class:`~granular_graph.envelope.Flag` of every junction on its way that is
+        outside the envelope of this level, and ``ExitRow.expected_error`` the bound they
+        and the level's baseline give (:func:`granular_graph.envelope.expected_error`).
+    coefficients : str
+        The junction level (``"theory"`` or ``"calibrated"``).
     merges : dict
         ``merge node -> tuple of incoming chains (u, node)`` whose leading pulses
         formed the merge's leading outgoing pulse, first arrival first: one chain
@@ -169,6 +180,7 @@ class Propagation:
     settings: dict = field(default_factory=dict)
     merges: dict = field(default_factory=dict)
     flags: tuple = ()
+    coefficients: str = "theory"
 
     def exit(self, node) -> ExitRow:
         """The row of exit ``node``."""
@@ -191,6 +203,7 @@ class Propagation:
             "dropped": dict(self.dropped),
             "settings": dict(self.settings),
             "flags": list(self.flags),
+            "coefficients": self.coefficients,
         }
 
 
@@ -285,16 +298,21 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges, s
     if shown:  # the calibrated level: a chain's leading pulse as its chain shows it (engine.LeadingResult.shown)
         carried = [[(p[0][0] + shown[i],) + tuple(p[0][1:])] + list(p[1:]) if i in shown else p
                    for i, p in enumerate(carried)]
+    chains = {e: tuple(Pulse(lf, t0, t1, engine.unpack_word(w)) for lf, t0, t1, w in carried[i])
+              for i, e in enumerate(scene.edges)}
+    level = scene.coefficients
+    per_exit = exit_flags(scene, {e: p[0] for e, p in chains.items()}, level)
     exit_rows = []
     for rec in scene.exits:
         lf, _, t1, w = carried[rec.chain_in][0]
         s, c, m = engine.unpack_word(w)
-        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": s, "C": c, "M": m}))
+        fl = per_exit.get(rec.node, ())
+        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": s, "C": c, "M": m}, fl,
+                                 expected_error(level, (s, c, m), fl)))
     order = {n: k for k, n in enumerate(scene.graph)}
     exit_rows.sort(key=lambda row: order[row.node])
     return Propagation(
-        chains={e: tuple(Pulse(lf, t0, t1, engine.unpack_word(w)) for lf, t0, t1, w in carried[i])
-                for i, e in enumerate(scene.edges)},
+        chains=chains,
         exits=tuple(exit_rows),
         incident=incident,
         leading_only=leading_only,
@@ -303,6 +321,7 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges, s
         settings=settings,
         merges=merges,
         flags=envelope_flags(scene, incident),
+        coefficients=level,
     )
 
 
@@ -327,7 +346,7 @@ def envelope_flags(scene: CompiledScene, incident: dict | None = None) -> tuple:
                        f"the pulse of a striker at {100 * MAX_SOUND_SPEED_FRACTION:g} % of the beads' sound speed, "
                        "beyond which the Hertz contact ignores the elastic waves an impact radiates (the DEM refuses "
                        "it)")
-    return tuple(out) + _bend_flags(scene)
+    return tuple(out) + (_bend_flags(scene) if scene.coefficients == "theory" else ())
 
 
 def _bend_flags(scene: CompiledScene) -> tuple:

@@ -21,7 +21,9 @@ def run(capsys, *argv):
 
 def test_demo_prints_the_paper_network_n4_table(capsys):
     code, out, err = run(capsys, "demo", "--no-dem")
-    assert code == 0 and err == ""
+    # the short-branch network's inner exits cross merges of unequal, partly overlapping pulses, where
+    # the seed's rule is measured 10-20 % off the DEM: one warning line says so
+    assert code == 0 and err.count("\n") == 1 and err.startswith("granular-graph: warning: 3 of 5 exits crossed")
     lines = out.splitlines()
     assert lines[0].startswith("scene: paper_network(4, alpha_deg=35.0")
     rows = [l.split() for l in lines if l.startswith("exit.")]
@@ -30,7 +32,7 @@ def test_demo_prints_the_paper_network_n4_table(capsys):
     a = math.radians(35.0)
     middle = f_i * (coef.split(a) ** 2 * coef.corner(a) * coef.recombine(a)) ** 2
     assert float(rows[2][2]) == pytest.approx(middle, rel=1e-5)
-    assert rows[2][5:] == ["S4", "C2", "M2"]
+    assert rows[2][5:8] == ["S4", "C2", "M2"]
 
 
 def test_predict_json_has_the_documented_exits_schema(capsys):
@@ -39,7 +41,7 @@ def test_predict_json_has_the_documented_exits_schema(capsys):
     doc = json.loads(out)
     assert [e["node"] for e in doc["exits"]] == [f"exit.{j}" for j in range(5)]
     for e in doc["exits"]:
-        assert set(e) == {"node", "pos", "r", "amplitude", "log_amplitude", "time", "path"}
+        assert set(e) == {"node", "pos", "r", "amplitude", "log_amplitude", "time", "path", "flags", "expected_error"}
         assert isinstance(e["node"], str) and len(e["pos"]) == 2 and set(e["path"]) == {"S", "C", "M"}
         assert e["amplitude"] == pytest.approx(math.exp(e["log_amplitude"]), rel=1e-12)
     assert doc["exits"][0]["r"] == 0.5 and doc["exits"][4]["r"] == -0.5

@@ -35,6 +35,7 @@ CASES = {
     "exit_profiles": "Exit force profiles of the short-branch networks",
     "static_vs_dynamic": "Static even split, quasi-particle theory and DEM",
     "speed_accuracy": "Speed and accuracy of every model level",
+    "beyond_seed": "Beyond the seed's network: every fast level against the DEM",
 }
 
 

@@ -44,6 +44,7 @@ def run(quick: bool = False, classes=None, cache=None, out=print) -> dict:
     libs: dict = {}
     per_class: dict = defaultdict(lambda: defaultdict(list))
     costs: dict = defaultdict(float)
+    flags: dict = defaultdict(lambda: defaultdict(int))
     rows = []
     for case in cases(quick):
         if classes and case.cls not in classes:
@@ -67,6 +68,13 @@ def run(quick: bool = False, classes=None, cache=None, out=print) -> dict:
             costs[level] += time.perf_counter() - t
             errs = [res.exit(n).amplitude / f - 1 for n, f in fd.items() if f >= FLOOR * big]
             per_class[case.cls][level].extend(errs)
+            for n, f in fd.items():
+                if f >= FLOOR * big:
+                    e, bound = abs(res.exit(n).amplitude / f - 1), res.exit(n).expected_error
+                    flags[level]["exits"] += 1
+                    flags[level]["flagged"] += bool(res.exit(n).flags)
+                    flags[level]["missed"] += e > max(bound, 0.10)  # a >10 % error beyond its stated bound
+                    flags[level]["false_alarm"] += bool(res.exit(n).flags) and e < 0.05
             worst = max(errs, key=abs)
             line.append(f"{level} worst {worst:+7.1%}")
             rows.append((case.label, case.cls, level, worst))
@@ -81,12 +89,17 @@ def run(quick: bool = False, classes=None, cache=None, out=print) -> dict:
             summary[cls, level] = (statistics.median(e), max(e), len(e))
             cells.append(f"median {statistics.median(e):5.1%} max {max(e):6.1%}")
         out(f"{cls:20s}  " + "  ".join(f"{c:>24s}" for c in cells))
+    for level in LEVELS:
+        f = flags[level]
+        out(f"flags, {level}: {f['exits']} exits, {f['flagged']} flagged, {f['missed']} with a >10 % error beyond "
+            f"their expected error, {f['false_alarm']} flagged with an error below 5 %")
     build = {str(k): v.stats.describe() for k, v in libs.items()}
     out(f"\ncosts: DEM references {costs['dem']:.1f} s; theory passes {costs['theory']:.2f} s; calibrated "
         f"passes incl. library build {costs['calibrated']:.1f} s")
     for k, v in libs.items():
         out(f"library {k.mode} exit={k.exit} backing={k.corner_backing}: {v.stats.describe()}")
-    return {"rows": rows, "summary": summary, "costs": dict(costs), "build": build}
+    return {"rows": rows, "summary": summary, "costs": dict(costs), "build": build,
+            "flags": {k: dict(v) for k, v in flags.items()}}
 
 
 def main() -> None:
