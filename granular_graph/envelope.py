@@ -41,7 +41,6 @@ error on an unflagged class: honeycombs with point excitation, 3.7 %).
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from dataclasses import dataclass
 
 import networkx as nx
@@ -135,8 +134,7 @@ def _impedance(bead) -> float:
 def junction_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     """``junction -> [Flag]`` of ``scene`` at ``level`` given the pass's leading pulses
     ``chains`` (``(u, v) -> Pulse``)."""
-    L = scene.__dict__.get("_layout")
-    out: dict = {}
+    out: dict = {n: list(f) for n, f in _static_flags(scene, level).items()}
 
     def add(node, condition, message, err):
         out.setdefault(node, []).append(Flag(node, condition, err, message))
@@ -145,6 +143,24 @@ def junction_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     for rec in scene.records:
         if isinstance(rec, FanOut) and rec.chain_in in unsettled:
             unsettled.update(rec.chains_out)
+        if isinstance(rec, Merge):
+            _merge_flags(scene, rec, chains, level, unsettled, add)
+    return out
+
+
+def _static_flags(scene: CompiledScene, level: str) -> dict:
+    """The flags that depend on the scene alone (bends, k-way splits, mismatch), once per scene and level."""
+    key = ("_static_flags", level)
+    cached = scene.__dict__.get(key)
+    if cached is not None:
+        return cached
+    L = scene.__dict__.get("_layout")
+    out: dict = {}
+
+    def add(node, condition, message, err):
+        out.setdefault(node, []).append(Flag(node, condition, err, message))
+
+    for rec in scene.records:
         if isinstance(rec, FanOut):
             deg = max(abs(math.degrees(b)) for b in rec.bends)
             if deg > 60.0 + 1e-6:
@@ -159,67 +175,76 @@ def junction_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
             ratio = max(z) / min(z)
             if ratio > _MISMATCH:
                 add(rec.node, "mismatch", f"bead impedances differing {ratio:.3g}-fold", MEASURED["mismatch"][level])
-        if isinstance(rec, Merge):
-            if level == "calibrated" and rec.response is None:
-                add(rec.node, "uncalibrated", f"a merge of {len(rec.chains_in)} chains keeps the theory's rule", None)
-            arr = sorted((chains[scene.edges[i]].t_end, -chains[scene.edges[i]].log_amplitude, q)
-                         for q, i in enumerate(rec.chains_in))
-            (t1, m1, q1), (t2, m2, q2) = arr[0], arr[1]
-            lf1, lf2 = -m1, -m2
-            tau = math.exp(scene.log_duration[rec.chains_in[q1]] - SPEED * lf1)
-            delta = (t2 - t1) / tau
-            s_b = 1.0 / (1.0 + math.exp(lf1 - lf2))
-            if level == "theory" and delta <= _REACH and not (abs(lf1 - lf2) <= 1e-6 and delta <= 0.1):
-                err = _table(_THEORY_MERGE, s_b, delta)
-                if err > _FLAG_AT:
-                    add(rec.node, "unequal_merge",
-                        f"pulses of {math.exp(lf1):.3g} and {math.exp(lf2):.3g} N meeting {delta:.2f} pulse durations "
-                        "apart (the seed's rule passes only the first)", err)
-            if level == "calibrated" and rec.response is not None and delta <= _REACH:
-                surf = rec.response.surfaces[q1]
-                lo, hi = (math.log(max(surf.lookup(s_b, max(0.0, delta + h))[0], 1e-300)) for h in (-0.05, 0.05))
-                slope = abs(hi - lo) / (min(delta + 0.05, _REACH) - max(0.0, delta - 0.05))
-                if _OFFSET[0] <= delta <= _OFFSET[1]:
-                    if any(i in unsettled for i in rec.chains_in):
-                        add(rec.node, "compound_merge",
-                            f"pulses meeting {delta:.2f} pulse durations apart, one of them the broad pulse of an "
-                            "earlier merge of pulses apart", MEASURED["compound_merge"]["calibrated"])
-                    unsettled.add(rec.chain_out)
-                if slope > _SLOPE:
-                    add(rec.node, "steep_response",
-                        f"pulses meeting {delta:.2f} pulse durations apart, where the measured response changes by "
-                        f"{100 * slope / 10:.2g} % per 0.1 pulse duration of timing", MEASURED["steep_response"]["calibrated"])
-            if delta >= 1.0 and lf2 < lf1 + math.log(_REFLECTION_RATIO):
-                late = scene.edges[rec.chains_in[q2]]
-                add(("reflection", late[0]), "reflection",
-                    f"at merge {rec.node!r} the pulse on {late[0]!r} -> {rec.node!r} arrives {delta:.2f} pulse "
-                    "durations after a pulse 2.5 times its size or more, whose reflection runs back up that chain first (the "
-                    "passes carry forward pulses only)", MEASURED["reflection"][level])
-    return out
+        if isinstance(rec, Merge) and level == "calibrated" and rec.response is None:
+            add(rec.node, "uncalibrated", f"a merge of {len(rec.chains_in)} chains keeps the theory's rule", None)
+    scene.__dict__[key] = {n: tuple(f) for n, f in out.items()}
+    return scene.__dict__[key]
+
+
+def _merge_flags(scene, rec, chains, level, unsettled, add) -> None:
+    """The flags of one merge, from the leading pulses that reach it."""
+    arr = sorted((chains[scene.edges[i]].t_end, -chains[scene.edges[i]].log_amplitude, q)
+                 for q, i in enumerate(rec.chains_in))
+    (t1, m1, q1), (t2, m2, q2) = arr[0], arr[1]
+    lf1, lf2 = -m1, -m2
+    tau = math.exp(scene.log_duration[rec.chains_in[q1]] - SPEED * lf1)
+    delta = (t2 - t1) / tau
+    s_b = 1.0 / (1.0 + math.exp(lf1 - lf2))
+    if level == "theory" and delta <= _REACH and not (abs(lf1 - lf2) <= 1e-6 and delta <= 0.1):
+        err = _table(_THEORY_MERGE, s_b, delta)
+        if err > _FLAG_AT:
+            add(rec.node, "unequal_merge",
+                f"pulses of {math.exp(lf1):.3g} and {math.exp(lf2):.3g} N meeting {delta:.2f} pulse durations "
+                "apart (the seed's rule passes only the first)", err)
+    if level == "calibrated" and rec.response is not None and delta <= _REACH:
+        surf = rec.response.surfaces[q1]
+        lo, hi = (math.log(max(surf.lookup(s_b, max(0.0, delta + h))[0], 1e-300)) for h in (-0.05, 0.05))
+        slope = abs(hi - lo) / (min(delta + 0.05, _REACH) - max(0.0, delta - 0.05))
+        if _OFFSET[0] <= delta <= _OFFSET[1]:
+            if any(i in unsettled for i in rec.chains_in):
+                add(rec.node, "compound_merge",
+                    f"pulses meeting {delta:.2f} pulse durations apart, one of them the broad pulse of an "
+                    "earlier merge of pulses apart", MEASURED["compound_merge"]["calibrated"])
+            unsettled.add(rec.chain_out)
+        if slope > _SLOPE:
+            add(rec.node, "steep_response",
+                f"pulses meeting {delta:.2f} pulse durations apart, where the measured response changes by "
+                f"{100 * slope / 10:.2g} % per 0.1 pulse duration of timing", MEASURED["steep_response"]["calibrated"])
+    if delta >= 1.0 and lf2 < lf1 + math.log(_REFLECTION_RATIO):
+        late = scene.edges[rec.chains_in[q2]]
+        add(("reflection", late[0]), "reflection",
+            f"at merge {rec.node!r} the pulse on {late[0]!r} -> {rec.node!r} arrives {delta:.2f} pulse "
+            "durations after a pulse 2.5 times its size or more, whose reflection runs back up that chain first (the "
+            "passes carry forward pulses only)", MEASURED["reflection"][level])
+
+
+_TABLES: dict = {}
 
 
 def _table(t, s: float, delta: float) -> float:
-    from .calibration import DELTA_GRID, S_GRID
+    surface = _TABLES.get(id(t))
+    if surface is None:
+        from .calibration import MergeSurface
 
-    i = min(max(bisect_right(S_GRID, s) - 1, 0), len(S_GRID) - 2)
-    j = min(max(bisect_right(DELTA_GRID, delta) - 1, 0), len(DELTA_GRID) - 2)
-    u = min(max((s - S_GRID[i]) / (S_GRID[i + 1] - S_GRID[i]), 0.0), 1.0)
-    v = min(max((delta - DELTA_GRID[j]) / (DELTA_GRID[j + 1] - DELTA_GRID[j]), 0.0), 1.0)
-    lo = t[i][j] + v * (t[i][j + 1] - t[i][j])
-    hi = t[i + 1][j] + v * (t[i + 1][j + 1] - t[i + 1][j])
-    return lo + u * (hi - lo)
+        surface = _TABLES[id(t)] = MergeSurface(t, t, t)
+    return surface.lookup(s, delta)[0]  # the surfaces' own interpolation, on this table
 
 
 def exit_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     """``exit -> tuple of Flag`` for every exit downstream of a flagged junction."""
     by_junction = junction_flags(scene, chains, level)
-    G = scene.graph
     out = {rec.node: [] for rec in scene.exits}
+    if not by_junction:
+        return {x: () for x in out}
+    reach = scene.__dict__.get("_exits_below")
+    if reach is None:  # per node, the exits downstream of it (once per scene)
+        exits = set(out)
+        reach = scene.__dict__["_exits_below"] = {n: [x for x in nx.descendants(scene.graph, n) if x in exits]
+                                                  for n in scene.graph}
     for node, flags in by_junction.items():
         start = node[1] if isinstance(node, tuple) and len(node) == 2 and node[0] == "reflection" else node
-        for x in nx.descendants(G, start):
-            if x in out:
-                out[x].extend(flags)
+        for x in reach[start]:
+            out[x].extend(flags)
     return {x: tuple(f) for x, f in out.items()}
 
 
