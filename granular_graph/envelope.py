@@ -43,9 +43,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import networkx as nx
-
-from .compile import CompiledScene, FanOut, Merge
+from .compile import CompiledScene, Exit, FanOut, Merge, Source
 from .engine import SPEED, unpack_word
 
 __all__ = ["Flag", "exit_flags", "expected_error", "choose_fidelity", "MEASURED", "FIDELITY_LEVELS"]
@@ -231,21 +229,46 @@ def _table(t, s: float, delta: float) -> float:
 
 
 def exit_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
-    """``exit -> tuple of Flag`` for every exit downstream of a flagged junction."""
+    """``exit -> tuple of Flag``: per exit, for every condition met on its way, its worst junction.
+
+    Carried forward through the records in topological order (linear in the scene: a
+    paper network of 200 levels has 20,000 merges), so an exit lists at most one flag per
+    condition however many junctions on its paths meet it.
+    """
     by_junction = junction_flags(scene, chains, level)
-    out = {rec.node: [] for rec in scene.exits}
     if not by_junction:
-        return {x: () for x in out}
-    reach = scene.__dict__.get("_exits_below")
-    if reach is None:  # per node, the exits downstream of it (once per scene)
-        exits = set(out)
-        reach = scene.__dict__["_exits_below"] = {n: [x for x in nx.descendants(scene.graph, n) if x in exits]
-                                                  for n in scene.graph}
+        return {rec.node: () for rec in scene.exits}
+    at: dict = {}
     for node, flags in by_junction.items():
         start = node[1] if isinstance(node, tuple) and len(node) == 2 and node[0] == "reflection" else node
-        for x in reach[start]:
-            out[x].extend(flags)
-    return {x: tuple(f) for x, f in out.items()}
+        at.setdefault(start, []).extend(flags)
+    carried: list = [None] * len(scene.edges)  # per chain: {condition: worst Flag} or None
+    out = {}
+    for rec in scene.records:
+        if isinstance(rec, Exit):
+            got = carried[rec.chain_in]
+            out[rec.node] = () if not got else tuple(sorted(got.values(), key=lambda f: f.condition))
+            continue
+        ins = () if isinstance(rec, Source) else (rec.chain_in,) if isinstance(rec, FanOut) else rec.chains_in
+        here = [carried[i] for i in ins if carried[i]]
+        own = at.get(rec.node, ())
+        if not own and len(here) <= 1:
+            worst = here[0] if here else None  # shared, never mutated
+        else:
+            worst = {}
+            for f in [f for d in here for f in d.values()] + list(own):
+                g = worst.get(f.condition)
+                if g is None or _worse(f, g):
+                    worst[f.condition] = f
+        for o in (rec.chains_out if isinstance(rec, FanOut) else (rec.chain_out,)):
+            carried[o] = worst
+    return out
+
+
+def _worse(f: Flag, g: Flag) -> bool:
+    fe = math.inf if f.expected_error is None else f.expected_error
+    ge = math.inf if g.expected_error is None else g.expected_error
+    return fe > ge
 
 
 def expected_error(level: str, word, flags) -> float:

@@ -117,8 +117,20 @@ class ExitRow:
     log_amplitude: float
     time: float
     path: dict[str, int]
-    flags: tuple = ()
-    expected_error: float = 0.0
+    _envelope: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def flags(self) -> tuple:
+        """The :class:`~granular_graph.envelope.Flag` of every condition outside the level's envelope met on
+        the way here (its worst junction each); computed on first use, for every exit at once."""
+        return () if self._envelope is None else self._envelope.flags(self.node)
+
+    @property
+    def expected_error(self) -> float:
+        """The bound on this exit's |error| at its level (:func:`granular_graph.envelope.expected_error`)."""
+        if self._envelope is None:
+            return 0.0
+        return expected_error(self._envelope.level, (self.path["S"], self.path["C"], self.path["M"]), self.flags)
 
     def to_dict(self) -> dict:
         """JSON-ready dict; the node id printed as a string.  ``expected_error`` is None where
@@ -301,14 +313,12 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges, s
     chains = {e: tuple(Pulse(lf, t0, t1, engine.unpack_word(w)) for lf, t0, t1, w in carried[i])
               for i, e in enumerate(scene.edges)}
     level = scene.coefficients
-    per_exit = exit_flags(scene, {e: p[0] for e, p in chains.items()}, level)
+    env = _Envelope(scene, chains, level)
     exit_rows = []
     for rec in scene.exits:
         lf, _, t1, w = carried[rec.chain_in][0]
         s, c, m = engine.unpack_word(w)
-        fl = per_exit.get(rec.node, ())
-        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": s, "C": c, "M": m}, fl,
-                                 expected_error(level, (s, c, m), fl)))
+        exit_rows.append(ExitRow(rec.node, rec.pos, rec.r, math.exp(lf), lf, t1, {"S": s, "C": c, "M": m}, env))
     order = {n: k for k, n in enumerate(scene.graph)}
     exit_rows.sort(key=lambda row: order[row.node])
     return Propagation(
@@ -323,6 +333,20 @@ def _result(scene, carried, incident, leading_only, dropped, settings, merges, s
         flags=envelope_flags(scene, incident),
         coefficients=level,
     )
+
+
+class _Envelope:
+    """The per-exit flags of one result, computed when first asked for (most callers never ask)."""
+
+    __slots__ = ("scene", "chains", "level", "_exits")
+
+    def __init__(self, scene, chains, level):
+        self.scene, self.chains, self.level, self._exits = scene, chains, level, None
+
+    def flags(self, node) -> tuple:
+        if self._exits is None:
+            self._exits = exit_flags(self.scene, {e: p[0] for e, p in self.chains.items()}, self.level)
+        return self._exits.get(node, ())
 
 
 def envelope_flags(scene: CompiledScene, incident: dict | None = None) -> tuple:
