@@ -37,6 +37,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from . import engine
+from .calibration import MergeResponse, StackedResponse, stack_responses
 from .compile import CompiledScene, Merge, Recombination
 from .contact import HERTZ
 from .errors import GranularGraphError
@@ -109,6 +110,8 @@ class BatchResult:
 def _stack_field(values):
     """One record field over designs: numbers and tuples of numbers become rows, tables dense."""
     v0 = values[0]
+    if isinstance(v0, MergeResponse) or (v0 is None and any(isinstance(v, MergeResponse) for v in values)):
+        return stack_responses(values)
     if isinstance(v0, Recombination):
         return engine.DenseTable.of(values, len(v0.bends))
     if isinstance(v0, tuple) and v0 and all(isinstance(x, float) for x in v0):
@@ -127,7 +130,7 @@ def _stack_record(recs):
 
 def _take_record(rec, cols):
     def take(v):
-        if isinstance(v, engine.DenseTable):
+        if isinstance(v, (engine.DenseTable, StackedResponse)):
             return v.take(cols)
         if isinstance(v, tuple) and v and isinstance(v[0], np.ndarray):
             return tuple(x[cols] for x in v)
@@ -156,6 +159,10 @@ def stack(scenes) -> SceneBatch:
                 f"scene {k} of the batch has another topology than scene 0 (nodes, kinds and chains "
                 "must agree); batch designs of one topology only"
             )
+    levels = {sc.coefficients for sc in scenes}
+    if len(levels) > 1:
+        raise GranularGraphError(f"the batch mixes junction levels ({', '.join(sorted(levels))}); stack scenes of "
+                                 "one level")
     for rec in scenes[0].records_of(Merge):
         if len(rec.chains_in) > MAX_BATCH_MERGE_INPUTS:
             raise GranularGraphError(
@@ -266,7 +273,9 @@ def _run(batch, design, log_inc, amplitude_rtol, merge_window):
     t0 = batch.t0[design]
     res = engine.leading_pass(scene, list(log_inc.T), list(t0.T), amplitude_rtol=amplitude_rtol,
                               merge_window=merge_window, ops=engine.ARRAY, log_travel=travel, log_duration=duration)
-    lf = np.stack([np.broadcast_to(f, len(design)) for f, _, _ in res.exits], axis=1)
+    # the calibrated level reports a chain's leading pulse as its chain shows it (engine.LeadingResult.shown)
+    lf = np.stack([np.broadcast_to(f + res.shown[rec.chain_in] if rec.chain_in in res.shown else f, len(design))
+                   for (f, _, _), rec in zip(res.exits, scene.exits)], axis=1)
     t = np.stack([t for _, t, _ in res.exits], axis=1)
     w = np.stack([np.stack([np.broadcast_to(c, len(design)) for c in engine.unpack_word(w)], axis=1)
                   for _, _, w in res.exits], axis=1)

@@ -73,7 +73,8 @@ from .errors import GranularGraphError
 from .materials import VEROCLEAR, Bead, Material
 from .network import NODE_KINDS, validate, validated_layout
 
-__all__ = ["CalibrationSettings", "JunctionLibrary", "LibraryStats", "MergeSurface", "SceneCalibration",
+__all__ = ["CalibrationSettings", "JunctionLibrary", "LibraryStats", "MergeSurface", "MergeResponse", "SceneCalibration",
+           "StackedSurface", "StackedResponse", "stack_responses",
            "calibrate_scene", "default_cache_dir", "CALIBRATION_VERSION", "S_GRID", "DELTA_GRID", "ENTRY_BEADS",
            "CALIBRATION_AMPLITUDE", "MIN_SOURCE_BEADS"]
 
@@ -248,6 +249,71 @@ class MergeResponse:
         """``(R, D, Q)`` of input ``p`` passing alone (``s = 0``)."""
         m = self.surfaces[p]
         return m.r[0][0], m.d[0][0], m.q[0][0]
+
+
+class StackedSurface:
+    """The surfaces of one merge over the designs of a batch: :meth:`MergeSurface.lookup_rows` per design.
+
+    ``r``, ``d``, ``q`` have shape ``(len(S_GRID), len(DELTA_GRID), U)`` for U distinct surfaces;
+    ``which`` maps each design (row) to its surface.
+    """
+
+    def __init__(self, r, d, q, which):
+        self.r, self.d, self.q, self.which = r, d, q, which
+
+    @classmethod
+    def of(cls, surfaces, which) -> "StackedSurface":
+        return cls(*(np.stack([np.asarray(getattr(m, k)) for m in surfaces], axis=-1) for k in ("r", "d", "q")),
+                   np.asarray(which))
+
+    def take(self, cols) -> "StackedSurface":
+        return StackedSurface(self.r, self.d, self.q, self.which[cols])
+
+    def lookup_rows(self, s, delta):
+        # the arithmetic of MergeSurface.lookup, element by element, each design on its own table
+        s, delta = np.asarray(s, dtype=float), np.asarray(delta, dtype=float)
+        i = np.clip(np.searchsorted(S_GRID, s, side="right") - 1, 0, len(S_GRID) - 2)
+        j = np.clip(np.searchsorted(DELTA_GRID, delta, side="right") - 1, 0, len(DELTA_GRID) - 2)
+        sg, dg = np.asarray(S_GRID), np.asarray(DELTA_GRID)
+        u = (s - sg[i]) / (sg[i + 1] - sg[i])
+        v = np.clip((delta - dg[j]) / (dg[j + 1] - dg[j]), 0.0, 1.0)
+        w = self.which
+        out = []
+        for t in (self.r, self.d, self.q):
+            lo = t[i, j, w] + v * (t[i, j + 1, w] - t[i, j, w])
+            hi = t[i + 1, j, w] + v * (t[i + 1, j + 1, w] - t[i + 1, j, w])
+            out.append(lo + u * (hi - lo))
+        return tuple(out)
+
+    def alone_rows(self):
+        w = self.which
+        return self.r[0, 0, w], self.d[0, 0, w], self.q[0, 0, w]
+
+
+class StackedResponse:
+    """:class:`MergeResponse` of one merge over the designs of a batch (see :func:`stack_responses`)."""
+
+    def __init__(self, surfaces):
+        self.surfaces = tuple(surfaces)
+
+    def alone(self, p: int):
+        return self.surfaces[p].alone_rows()
+
+    def take(self, cols) -> "StackedResponse":
+        return StackedResponse(m.take(cols) for m in self.surfaces)
+
+
+def stack_responses(responses) -> "MergeResponse | StackedResponse":
+    """One merge's responses over the designs of a batch: the shared one, or a :class:`StackedResponse`."""
+    if all(r is responses[0] for r in responses):
+        return responses[0]
+    if any(r is None for r in responses):
+        raise GranularGraphError("a batch mixes calibrated and theory merges; stack scenes of one level")
+    index: dict = {}
+    which = [index.setdefault(id(r), len(index)) for r in responses]
+    distinct = list({id(r): r for r in responses}.values())
+    k = len(distinct[0].surfaces)
+    return StackedResponse(StackedSurface.of([r.surfaces[p] for r in distinct], which) for p in range(k))
 
 
 @dataclass

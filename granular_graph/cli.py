@@ -86,8 +86,10 @@ def _parser() -> argparse.ArgumentParser:
     sc.add_argument("--out", metavar="FILE", help="CSV or Parquet file of rows; an existing one is resumed")
     sc.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     sc.add_argument("--chunk", type=int, default=64, help="designs per task (default 64)")
-    sc.add_argument("--model", choices=("analytic", "dem"), default="analytic",
-                    help="the leading pass (default) or a DEM run per design (a campaign)")
+    sc.add_argument("--model", choices=("analytic", "calibrated", "dem"), default="analytic",
+                    help="the leading pass (default), the pass with DEM-calibrated junctions, or a DEM run per "
+                         "design (a campaign)")
+    sc.add_argument("--cache", metavar="DIR", help="the calibrated junction library (default: the user cache)")
     va = sub.add_parser("validate", help="rerun the paper reproductions and regenerate docs/validation.md")
     va.add_argument("--quick", action="store_true", help="reduced sizes (minutes, every case)")
     va.add_argument("--case", action="append", metavar="NAME", help="only this case (repeatable)")
@@ -399,7 +401,8 @@ def _run_screen(args) -> int:
     interrupted = False
     try:
         df = screen(base, vary, objective=objective, executor=executor, out=args.out, chunk=args.chunk,
-                    progress=progress, model=args.model)
+                    progress=progress, model=args.model,
+                    library=_library(args) if args.model == "calibrated" else None)
     except ScreenInterrupted as exc:
         interrupted = True
         if exc.out is None:
@@ -418,7 +421,10 @@ def _run_screen(args) -> int:
     if args.json:
         _dump({"sweep": str(args.sweep), "objective": objective, "rows": df.to_dict("records")})
     else:
-        print(f"sweep {args.sweep}: {len(df)} designs, objective {objective}")
+        print(f"sweep {args.sweep}: {len(df)} designs, objective {objective}"
+              + (f", model {args.model}" if args.model != "analytic" else ""))
+        if "junction_library" in df.attrs:
+            print(f"junction library: {df.attrs['junction_library']}")
         print(df.drop(columns="key").to_string(index=False))
         if args.out:
             print(f"rows written to {args.out}")

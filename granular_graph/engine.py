@@ -55,7 +55,7 @@ from .compile import CompiledScene, FanOut, Merge, Source
 from .contact import HERTZ
 
 __all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "Pulses", "arrival", "before", "merge_pulses",
-           "first_out", "merge_calibrated", "CALIBRATED_REACH", "leading_pass", "trailing_pass", "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
+           "first_out", "merge_calibrated", "SCALAR_NP", "CALIBRATED_REACH", "leading_pass", "trailing_pass", "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
 
 SPEED = HERTZ.speed_exponent
 """The solitary-wave speed grows as F**SPEED (1/6 for Hertz)."""
@@ -161,8 +161,17 @@ class _ArrayOps(Ops):
         return np.zeros(np.shape(x), dtype=np.int64)
 
 
+class _NumpyScalarOps(Ops):
+    exp = staticmethod(lambda x: float(np.exp(x)))
+    log = staticmethod(lambda x: float(np.log(x)))
+
+
 SCALAR = Ops()
 """Engine operations on one design (Python floats)."""
+SCALAR_NP = _NumpyScalarOps()
+"""As :data:`SCALAR` with numpy's exp and log: the calibrated level's merges read arrival times, and
+numpy's exp may differ from math's in the last bit, so the scalar pass uses numpy's to agree bit for
+bit with the batched one (about 1 us more per chain)."""
 ARRAY = _ArrayOps()
 """Engine operations on numpy rows (one element per design, or per junction of a lattice level)."""
 
@@ -401,7 +410,7 @@ def _merge_calibrated_rows(p: Pulses, log_duration, response) -> list:
     for k in (0, 1):
         rr, dd, qq = response.surfaces[k].lookup_rows(s, delta)
         r0, d0, q0 = response.alone(k)
-        out_lf.append(np.where(pair, np.log(fa + fb) + np.log(rr), la + _log(r0)))
+        out_lf.append(np.where(pair, np.log(fa + fb) + np.log(rr), la + np.log(r0)))
         out_t.append(np.where(pair, ta + dd * tau, ta + d0 * tau))
         out_q.append(np.where(pair, qq, q0))
     lf = np.where(first, out_lf[0], out_lf[1])
@@ -543,7 +552,7 @@ class TrailingResult:
 
 
 def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: float = 1e-6, merge_window: float = 0.1,
-                  prune_rtol: float = 1e-3, max_pulses: int = 64) -> TrailingResult:
+                  prune_rtol: float = 1e-3, max_pulses: int = 64, ops: Ops = SCALAR) -> TrailingResult:
     """Every chain's train of pulses (one design): the leading pass's rules, with every pulse carried.
 
     Fan-outs pass every pulse; merges apply :func:`merge_pulses` to all the pulses of
@@ -563,7 +572,7 @@ def trailing_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: flo
     shown: dict = {}
 
     def arrive(i):
-        out = [(lf, t0, arrival(t0, lf, log_travel[i]), w) for lf, t0, w in departing[i]]
+        out = [(lf, t0, arrival(t0, lf, log_travel[i], ops), w) for lf, t0, w in departing[i]]
         carried[i] = out
         return out
 

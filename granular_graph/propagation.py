@@ -287,21 +287,23 @@ def propagate(
         exc = resolve_source(src.bead, src.amplitude, src.striker_velocity, src.time,
                              amplitude=amplitude, striker_velocity=striker_velocity)
         incident[src.node] = (exc.amplitude, exc.time)
+    # the calibrated merges read arrival times: numpy's exp, as the batched pass, so the two agree bit for bit
+    ops = engine.SCALAR_NP if scene.coefficients == "calibrated" else engine.SCALAR
     settings = {"amplitude_rtol": amplitude_rtol, "merge_window": merge_window,
                 "prune_rtol": prune_rtol, "max_pulses": max_pulses}
     if leading_only:
-        res = engine.leading_pass(scene, [math.log(a) for a, _ in incident.values()],
+        res = engine.leading_pass(scene, [ops.log(a) for a, _ in incident.values()],
                                   [t for _, t in incident.values()], amplitude_rtol=amplitude_rtol,
-                                  merge_window=merge_window)
+                                  merge_window=merge_window, ops=ops)
         carried = [[c] for c in res.chains]
         # one pulse per chain, so the pulses that formed a merge's leading pulse are its input positions
         merges = {rec.node: tuple(scene.edges[rec.chains_in[r]] for r in res.merges[rec.node][1])
                   for rec in scene.records_of(Merge)}
         return _result(scene, carried, incident, True, {"below_prune_rtol": 0, "coalesced": 0, "over_max_pulses": 0},
                        settings, merges, res.shown)
-    res = engine.trailing_pass(scene, [math.log(a) for a, _ in incident.values()], [t for _, t in incident.values()],
+    res = engine.trailing_pass(scene, [ops.log(a) for a, _ in incident.values()], [t for _, t in incident.values()],
                                amplitude_rtol=amplitude_rtol, merge_window=merge_window, prune_rtol=prune_rtol,
-                               max_pulses=max_pulses)
+                               max_pulses=max_pulses, ops=ops)
     merges = {n: tuple(scene.edges[i] for i in chains) for n, chains in res.merges.items()}
     return _result(scene, res.chains, incident, False, res.dropped, settings, merges, res.shown)
 

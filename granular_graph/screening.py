@@ -280,7 +280,7 @@ class _DemExits:
 
 
 def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, model: str = "analytic",
-                     dem_options: dict | None = None) -> list[dict]:
+                     dem_options: dict | None = None, library=None, limit_threads: bool = True) -> list[dict]:
     """Rows (parameters, objective, key) of ``designs``; runs in a worker process.
 
     Every design is built, validated and compiled on its own (about 2 ms for an
@@ -288,16 +288,21 @@ def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, mode
     the designs grouped by topology; a callable objective sees each design's full
     :class:`~granular_graph.propagation.Propagation`.
     ``keys`` are the designs' keys as the caller computed them (a callable
-    objective's name may read differently in another process).
+    objective's name may read differently in another process).  ``model="calibrated"``
+    runs the pass at the calibrated junction level with ``library``
+    (:class:`~granular_graph.calibration.JunctionLibrary`).  ``limit_threads``: pin this
+    process to one thread (a worker's share of the cores; not the caller's own process).
     """
-    _limit_threads()
+    if limit_threads:
+        _limit_threads()
     from .propagation import propagate
     from .topologies import from_spec
 
     fn = OBJECTIVES[objective] if isinstance(objective, str) else objective
     specs = [_resolve(base, params) for params in designs]
-    if model == "analytic" and isinstance(objective, str):
-        values = _batched_objective(specs, fn)
+    level = {"coefficients": "calibrated", "library": library} if model == "calibrated" else {}
+    if model in ("analytic", "calibrated") and isinstance(objective, str):
+        values = _batched_objective(specs, fn, **level)
     else:
         values = []
         for params, spec in zip(designs, specs):
@@ -307,7 +312,7 @@ def evaluate_designs(base: dict, designs: list[dict], objective, keys=None, mode
 
                 value = fn(_DemExits(simulate(G, **(dem_options or {}))))
             else:
-                value = fn(propagate(G))
+                value = fn(propagate(G, **level))
             values.append(_objective_value(objective, params, value))
     return [{**params, "objective": float(value), "key": keys[k] if keys is not None else design_key(spec, objective)}
             for k, (params, spec, value) in enumerate(zip(designs, specs, values))]
@@ -323,14 +328,14 @@ def _objective_value(objective, params: dict, value) -> float:
     return float(value)
 
 
-def _batched_objective(specs: list[dict], fn) -> list[float]:
+def _batched_objective(specs: list[dict], fn, coefficients: str = "theory", library=None) -> list[float]:
     """A built-in objective of every design, the designs grouped by topology and each group run
     on the leading-pass engine at once (:mod:`granular_graph.batch`)."""
     from .batch import propagate_batch, stack
     from .compile import compile_scene
     from .topologies import from_spec
 
-    scenes = [compile_scene(from_spec(spec)) for spec in specs]
+    scenes = [compile_scene(from_spec(spec), coefficients, library) for spec in specs]
     groups: dict = {}
     for k, sc in enumerate(scenes):
         groups.setdefault((sc.topology(), tuple(r.r for r in sc.exits)), []).append(k)
@@ -579,6 +584,7 @@ def screen(
     model: str = "analytic",
     dem_options: dict | None = None,
     max_designs: int = MAX_DESIGNS,
+    library=None,
 ):
     """Evaluate every design of a sweep; see the module docstring.
 
@@ -600,10 +606,16 @@ def screen(
         Designs per task.
     progress : callable, optional
         Called as ``progress(done, total)`` after every chunk.
-    model : {"analytic", "dem"}
-        The leading pass (default), or a DEM run per design (a campaign of a handful of
+    model : {"analytic", "calibrated", "dem"}
+        The leading pass (default), the leading pass at the calibrated junction level
+        (every junction measured by small DEM runs once, then read from ``library``'s
+        cache; the ``DataFrame``'s ``attrs["junction_library"]`` says what was measured when
+        it ran in this process), or a DEM run per design (a campaign of a handful of
         designs, seconds to minutes each, through the same executor); the objectives then
         read the DEM's exits (the seed's measure, times from the source's peak).
+    library : JunctionLibrary, optional
+        The calibrated level's junctions (default: the user cache directory); workers of an
+        executor share its disk cache.
     dem_options : dict, optional
         Keyword arguments of :func:`~granular_graph.dem.simulate.simulate` (mode, integrator, ...).
     max_designs : int
@@ -630,8 +642,15 @@ def screen(
     """
     import pandas as pd
 
-    if model not in ("analytic", "dem"):
-        raise GranularGraphError(f"model must be 'analytic' or 'dem', got {model!r}")
+    if model not in ("analytic", "calibrated", "dem"):
+        raise GranularGraphError(f"model must be 'analytic', 'calibrated' or 'dem', got {model!r}")
+    if model == "calibrated":
+        from .calibration import JunctionLibrary
+
+        if library is None:
+            library = JunctionLibrary()
+        elif not isinstance(library, JunctionLibrary):
+            raise GranularGraphError(f"library must be a JunctionLibrary, got {library!r}")
     if isinstance(objective, str) and objective not in OBJECTIVES:
         raise GranularGraphError(f"objective {objective!r} is unknown; valid: {', '.join(OBJECTIVES)}")
     if not isinstance(objective, str) and not callable(objective):
@@ -687,7 +706,8 @@ def screen(
         if name in ("objective", "key"):
             raise SceneError(f"vary.{name}: the name of a result column; vary a scene parameter")
     result = _ResultFile(out, names + ["objective", "key"]) if out is not None else None  # before any design
-    tag = objective if model == "analytic" else ("dem", objective, sorted((dem_options or {}).items()))
+    tag = objective if model == "analytic" else ("dem", objective, sorted((dem_options or {}).items())) \
+        if model == "dem" else ("calibrated", objective, sorted(library.settings.key().items(), key=str))
     keys = [design_key(_resolve(base, d), _objective_name(objective) if model == "analytic" else repr(tag))
             for d in designs]
     from .topologies import from_spec
@@ -734,10 +754,10 @@ def screen(
         if executor is None:
             for task in tasks:
                 collect(evaluate_designs(base, [d for d, _ in task], objective, [k for _, k in task], model,
-                                         dem_options))
+                                         dem_options, library, limit_threads=False))
         else:
             futures = [executor.submit(evaluate_designs, base, [d for d, _ in task], objective,
-                                       [k for _, k in task], model, dem_options) for task in tasks]
+                                       [k for _, k in task], model, dem_options, library) for task in tasks]
             for fut in as_completed(futures):
                 collect(fut.result())
     except KeyboardInterrupt:
@@ -752,5 +772,7 @@ def screen(
     missing = [k for k in keys if k not in rows]
     if missing:  # pragma: no cover - an executor that dropped tasks without an error
         raise GranularGraphError(f"{len(missing)} designs were not evaluated; run screen() again to resume")
-    frame = pd.DataFrame([rows[k] for k in keys])
-    return frame[names + ["objective", "key"]]
+    frame = pd.DataFrame([rows[k] for k in keys])[names + ["objective", "key"]]
+    if model == "calibrated" and executor is None:
+        frame.attrs["junction_library"] = library.stats.describe()
+    return frame

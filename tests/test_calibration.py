@@ -147,12 +147,17 @@ def test_a_corrupted_cache_entry_is_measured_again_not_trusted(tmp_path):
     assert len(calls) == 5 and json.loads(path.read_text())["value"] == [0.25, -0.5]
 
 
-def test_a_scene_needs_exactly_its_own_junctions(lib2d):
-    before = lib2d.stats.runs
-    cal = calibrate_scene(paper_network(2, 35.0, 10), JunctionLibrary(False, SETTINGS_2D))
-    # two distinct fan-outs (a split, a corner toward an exit chain ... ) and one merge geometry
+def test_a_scene_needs_exactly_its_own_junctions(tmp_path):
+    lib = JunctionLibrary(tmp_path, SETTINGS_2D)
+    cal = calibrate_scene(paper_network(2, 35.0, 10), lib)
     assert set(cal.fan_out) == {"split.0.0", "split.1.0", "split.1.1", "node.1.0", "node.1.1", "node.2.0", "node.2.2"}
-    assert set(cal.merge) == {"node.2.1"} and lib2d.stats.runs == before
+    assert set(cal.merge) == {"node.2.1"}
+    # distinct junctions: the splits (one geometry), the corners into links (mirror images), the corners into
+    # exit chains, the symmetric merge (one surface for both orders): 4 measurements, 3 + 121 DEM runs
+    assert (lib.stats.runs, lib.stats.dem_runs) == (4, 3 + (len(S_GRID) - 1) * len(DELTA_GRID) + 1)
+    again = JunctionLibrary(tmp_path, SETTINGS_2D)  # another session: every junction from the disk
+    calibrate_scene(paper_network(2, 35.0, 10), again)
+    assert again.stats.runs == 0 and again.stats.hits == 9  # 7 fan-outs, the merge in both orders
 
 
 def test_bad_calibration_options_name_the_option():
@@ -197,3 +202,36 @@ def test_predict_fidelity_auto_picks_the_calibrated_level_and_says_why(tmp_path,
     assert capsys.readouterr().out.startswith("fidelity: theory (theory: up to 54 % <= 60 %)")
     assert main(["predict", str(scene), "--fidelity", "auto", "--tolerance", "-1"]) == 2
     assert "--tolerance" in capsys.readouterr().err
+
+
+def test_batched_calibrated_pass_equals_the_scalar_one_bit_for_bit(lib2d):
+    from granular_graph.batch import propagate_batch, stack
+
+    # designs of one topology with different merge geometries (angles, branch lengths): one stacked
+    # response per merge, each design on its own surfaces
+    scenes = [compile_scene(paper_network(2, a, nb), "calibrated", lib2d) for a, nb in
+              ((35.0, 10), (40.0, 10), (35.0, 12))]
+    batch = propagate_batch(stack(scenes + scenes[:1]))
+    for k, sc in enumerate(scenes + scenes[:1]):
+        res = propagate(sc)
+        assert [r.log_amplitude for r in res.exits] == batch.log_amplitude[k].tolist()
+        assert [r.time for r in res.exits] == batch.time[k].tolist()
+    with pytest.raises(GranularGraphError, match="mixes junction levels"):
+        stack([scenes[0], compile_scene(paper_network(2, 35.0, 10))])
+
+
+def test_screen_at_the_calibrated_level_equals_the_calibrated_pass(tmp_path):
+    from granular_graph.screening import screen
+    from granular_graph.topologies import from_spec
+
+    lib = JunctionLibrary(tmp_path, SETTINGS_2D)
+    base = {"network": {"builder": "corner", "entry_beads": 20, "exit_beads": 12}}
+    df = screen(base, {"alpha_deg": [50.0, 70.0, 80.0]}, model="calibrated", library=lib)
+    assert df.attrs["junction_library"].startswith("3 junction measurement(s)")
+    for a, v in zip(df["alpha_deg"], df["objective"]):
+        G = from_spec({"network": {**base["network"], "alpha_deg": a}})
+        assert v == propagate(G, coefficients="calibrated", library=lib).exit("exit").amplitude
+    theory = screen(base, {"alpha_deg": [50.0, 70.0, 80.0]})
+    assert set(theory["key"]).isdisjoint(df["key"])  # another model, other rows: never mixed in one file
+    with pytest.raises(GranularGraphError, match="model must be 'analytic', 'calibrated' or 'dem'"):
+        screen(base, {"alpha_deg": [50.0]}, model="exact")
