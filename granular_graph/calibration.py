@@ -222,18 +222,24 @@ class MergeSurface:
 
     def lookup_rows(self, s, delta):
         """:meth:`lookup` on numpy rows (the batched pass): the same arithmetic, element by element."""
-        s, delta = np.asarray(s, dtype=float), np.asarray(delta, dtype=float)
-        i = np.clip(np.searchsorted(S_GRID, s, side="right") - 1, 0, len(S_GRID) - 2)
-        j = np.clip(np.searchsorted(DELTA_GRID, delta, side="right") - 1, 0, len(DELTA_GRID) - 2)
-        sg, dg = np.asarray(S_GRID), np.asarray(DELTA_GRID)
-        u = (s - sg[i]) / (sg[i + 1] - sg[i])
-        v = np.clip((delta - dg[j]) / (dg[j + 1] - dg[j]), 0.0, 1.0)
-        out = []
-        for t in (np.asarray(self.r), np.asarray(self.d), np.asarray(self.q)):
-            lo = t[i, j] + v * (t[i, j + 1] - t[i, j])
-            hi = t[i + 1, j] + v * (t[i + 1, j + 1] - t[i + 1, j])
-            out.append(lo + u * (hi - lo))
-        return tuple(out)
+        return _bilinear_rows((np.asarray(self.r), np.asarray(self.d), np.asarray(self.q)), s, delta)
+
+
+def _bilinear_rows(tables, s, delta, which=None):
+    """:meth:`MergeSurface.lookup`'s arithmetic on rows; ``which`` picks each element's table (last axis)."""
+    s, delta = np.asarray(s, dtype=float), np.asarray(delta, dtype=float)
+    i = np.clip(np.searchsorted(S_GRID, s, side="right") - 1, 0, len(S_GRID) - 2)
+    j = np.clip(np.searchsorted(DELTA_GRID, delta, side="right") - 1, 0, len(DELTA_GRID) - 2)
+    sg, dg = np.asarray(S_GRID), np.asarray(DELTA_GRID)
+    u = (s - sg[i]) / (sg[i + 1] - sg[i])
+    v = np.clip((delta - dg[j]) / (dg[j + 1] - dg[j]), 0.0, 1.0)
+    out = []
+    for t in tables:
+        at = (lambda a, b: t[a, b]) if which is None else (lambda a, b: t[a, b, which])  # noqa: B023
+        lo = at(i, j) + v * (at(i, j + 1) - at(i, j))
+        hi = at(i + 1, j) + v * (at(i + 1, j + 1) - at(i + 1, j))
+        out.append(lo + u * (hi - lo))
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -270,20 +276,7 @@ class StackedSurface:
         return StackedSurface(self.r, self.d, self.q, self.which[cols])
 
     def lookup_rows(self, s, delta):
-        # the arithmetic of MergeSurface.lookup, element by element, each design on its own table
-        s, delta = np.asarray(s, dtype=float), np.asarray(delta, dtype=float)
-        i = np.clip(np.searchsorted(S_GRID, s, side="right") - 1, 0, len(S_GRID) - 2)
-        j = np.clip(np.searchsorted(DELTA_GRID, delta, side="right") - 1, 0, len(DELTA_GRID) - 2)
-        sg, dg = np.asarray(S_GRID), np.asarray(DELTA_GRID)
-        u = (s - sg[i]) / (sg[i + 1] - sg[i])
-        v = np.clip((delta - dg[j]) / (dg[j + 1] - dg[j]), 0.0, 1.0)
-        w = self.which
-        out = []
-        for t in (self.r, self.d, self.q):
-            lo = t[i, j, w] + v * (t[i, j + 1, w] - t[i, j, w])
-            hi = t[i + 1, j, w] + v * (t[i + 1, j + 1, w] - t[i + 1, j, w])
-            out.append(lo + u * (hi - lo))
-        return tuple(out)
+        return _bilinear_rows((self.r, self.d, self.q), s, delta, self.which)
 
     def alone_rows(self):
         w = self.which
