@@ -1,52 +1,62 @@
-r"""Where a fast level's answer is unsafe: per-exit flags carrying the measured error.
+r"""Where a fast level's answer is unsafe: per-exit flags, and a bound on the error from measured ones.
 
 Contract
 --------
 :func:`exit_flags` looks at a finished pass (its compiled scene and leading pulses)
-and returns, per exit, the :class:`Flag` of every junction on the way to it that
-lies outside the envelope in which the chosen level (``"theory"`` or
-``"calibrated"``) was measured against the DEM.  Each flag carries the largest
-error measured on that condition (``expected_error``, a fraction), so a 3x error
-never passes in silence; :func:`expected_error` combines them with the level's
-baseline into the bound :func:`choose_fidelity` compares with a tolerance.
+and returns, per exit, the :class:`Flag` of every condition outside the envelope in
+which the level (``"theory"`` or ``"calibrated"``) was measured against the DEM, met
+on the way to it (its worst junction each), and a bound on the exit's |error|: every
+junction's measured baseline and local flags compounded along the paths (the worst
+input of a merge), and at least the end-to-end error measured on any exit-level
+condition it met.  ``propagate`` computes them on first use
+(``ExitRow.flags``, ``ExitRow.expected_error``); :func:`choose_fidelity` compares the
+scene's largest bound with a tolerance.  A 3x error never passes in silence.
 
-Measured on 2026-12-15 against the 3d and 2d DEM (``validation/beyond_seed/levels.py``
-and ``lineage.py``; the numbers below are quoted there and in docs/validation.md):
+Measured on 2026-12-15 against the 3d and 2d DEM (``validation/beyond_seed/``: ``levels.py``,
+``lineage.py``, ``theory_merge_table.py``; docs/validation.md):
 
-========================  ==========================================  ===========  ===========
-condition                 what                                        theory       calibrated
-========================  ==========================================  ===========  ===========
-``steep_bend``            a bend beyond 60 degrees                    7-90 %       0.1 %
-``k_way_split``           a split into 3 or more branches             20 %         0.1 %
-``mismatch``              chains of beads of different impedance      7 %          0.1 %
-``unequal_merge``         pulses meeting at a merge, not equal and    by (s, D):   (below)
-                          coincident (the seed's rule passes one)     up to 95 %
-``steep_response``        a calibrated merge where a timing error     --           36 %
-                          of 0.1 tau moves the amplitude by > 10 %
-``reflection``            a merge's second pulse >= 1 tau late and    96 %         96 %
-                          below 0.4 of the first: the reflection runs
-                          back up its chain first (not modelled)
-``compound_merge``        a calibrated merge pairing pulses apart,    --           42 %
-                          one of which left such a merge itself (a
-                          broad pulse the surfaces did not measure)
-``uncalibrated``          a merge of 3+ chains (theory kept)          --           not measured
-========================  ==========================================  ===========  ===========
+======================  ==============================================  =============  ===========
+condition               what                                            theory         calibrated
+======================  ==============================================  =============  ===========
+``steep_bend``          a bend beyond 60 degrees (local)                7-90 % by      0.1 %
+                                                                        angle
+``k_way_split``         a split into 3 or more branches (local)         20 %           0.1 %
+``mismatch``            chains of beads of impedances > 1.25x apart     7 %            0.1 %
+                        (local)
+``unequal_merge``       pulses meeting at a merge that the seed's       by angle, s,   --
+                        rule does not recombine (local)                 Delta: up to
+                                                                        96 %
+``steep_response``      a calibrated merge where a 0.1 tau timing       --             36 %
+                        error moves the amplitude > 10 % (exit-level)
+``compound_merge``      the 3rd calibrated merge of pulses apart in a   --             42 %
+                        row: a broad pulse the surfaces did not see
+                        (exit-level)
+``reflection``          a merge's second pulse >= 1 tau late and below  96 %           96 %
+                        0.4 of the first: its reflection runs back up
+                        the late chain and down the other branches of
+                        its split (exit-level; not modelled)
+``uncalibrated``        a merge of 3+ chains (theory kept)              --             not measured
+======================  ==============================================  =============  ===========
 
-Baselines (unflagged paths): theory, the DEM's corners transmit 3.5 % less and its
-splits 0.5 % less than the seed's coefficients, compounded along the path (the
-paper network with 16-bead branches, N = 6: +20.9 %); calibrated, 4 % (the largest
-error on an unflagged class: honeycombs with point excitation, 3.7 %).
+Baselines per unflagged junction: theory, a corner 4.7 % (the DEM's backed corner
+transmits 3.3-4.7 % less than T_C up to 55 degrees), a split 1 %, an equal merge
+0.5 %, a merge at the clearance limit (bends below 32.5 degrees) 25 %; calibrated,
+0.5 % per junction.  On the 152 exits of the network classes, with these: theory
+flags 84, 2 exits have an error above 10 % and above their bound; calibrated flags
+65 and misses none, 38 of its flags on exits whose error is below 5 %.
 """
 
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
+from pathlib import Path
 
 from .compile import CompiledScene, Exit, FanOut, Merge, Source
 from .engine import SPEED, unpack_word
 
-__all__ = ["Flag", "exit_flags", "expected_error", "choose_fidelity", "MEASURED", "FIDELITY_LEVELS"]
+__all__ = ["Flag", "exit_flags", "junction_flags", "choose_fidelity", "MEASURED", "FIDELITY_LEVELS"]
 
 FIDELITY_LEVELS = ("theory", "calibrated", "dem")
 
@@ -66,27 +76,26 @@ MEASURED = {
 _STEEP = ((60.0, 0.01), (65.0, 0.07), (70.0, 0.38), (75.0, 0.54), (80.0, 0.74), (85.0, 0.90), (90.0, 1.0))
 """Backed corner, theory against the 2d DEM: |error| at each bend (degrees)."""
 
-_THEORY_MERGE = (  # |theory / DEM - 1| of the seed's rule (the first pulse alone) at a 35-degree merge of
-    # 6-bead chains, rows s = F_b / (F_a + F_b) as calibration.S_GRID, columns Delta as DELTA_GRID
-    # (measured with the junction library, 2026-12-15; docs/validation.md)
-    (0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00),
-    (0.06, 0.05, 0.03, 0.02, 0.01, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00),
-    (0.18, 0.16, 0.12, 0.07, 0.03, 0.01, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00),
-    (0.29, 0.28, 0.24, 0.18, 0.09, 0.03, 0.00, 0.00, 0.00, 0.00, 0.00, 0.00),
-    (0.40, 0.39, 0.36, 0.31, 0.21, 0.12, 0.02, 0.00, 0.00, 0.00, 0.00, 0.00),
-    (0.50, 0.49, 0.48, 0.44, 0.37, 0.31, 0.16, 0.01, 0.00, 0.00, 0.00, 0.00),
-    (0.60, 0.60, 0.59, 0.57, 0.52, 0.50, 0.44, 0.31, 0.00, 0.00, 0.00, 0.00),
-    (0.70, 0.70, 0.69, 0.68, 0.66, 0.65, 0.64, 0.59, 0.55, 0.00, 0.00, 0.00),
-    (0.80, 0.80, 0.80, 0.79, 0.79, 0.78, 0.78, 0.77, 0.74, 0.70, 0.00, 0.00),
-    (0.90, 0.90, 0.90, 0.90, 0.90, 0.90, 0.89, 0.89, 0.89, 0.89, 0.82, 0.00),
-    (0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.00),
-)
-_OFFSET = (0.1, 2.0)  # Delta of a calibrated pair whose outgoing pulse is broad (still settling)
+_THEORY_MERGE_FILE = Path(__file__).parent / "data" / "theory_merge_error.json"
+"""|theory / DEM - 1| of the seed's merge rule per angle over (s, Delta), measured with the junction library
+(``validation/beyond_seed/theory_merge_table.py``)."""
+_theory_tables: list = []
+_FLAG_AT = 0.05  # a junction whose measured error is below this is not flagged
+_SLOPE = 1.0  # |d log R / d Delta| per pulse duration above which a calibrated merge hangs on its timing
+_OFFSET = (0.1, 2.0)
+_COMPOUND_DEPTH = 3  # offset merges in a row before the response is off (measured: 2 in a row, within 5 %)
+_EXIT_LEVEL = frozenset({"reflection", "compound_merge", "steep_response", "uncalibrated"})
+"""Conditions whose measured error is an exit's (end to end, already compounded): they bound, not multiply."""  # Delta of a calibrated pair whose outgoing pulse is broad (still settling)
 _REFLECTION_RATIO = 0.4  # a late pulse below this fraction of the first is overrun by its reflection
 _FLAG_AT = 0.05  # a junction whose measured error is below this is not flagged
 _SLOPE = 1.0  # |d log R / d Delta| per pulse duration above which a calibrated merge hangs on its timing
 
-_CORNER_BIAS, _SPLIT_BIAS, _CALIBRATED_BASE = 0.035, 0.005, 0.04
+# Per-junction baselines, measured (validation/beyond_seed/lineage.py, local errors): the DEM's corner transmits
+# 3.3-4.7 % less than T_C up to 55 degrees, its split 0.5-1 % less, an equal merge within 0.5 % -- except at the
+# clearance limit (bends of 30 degrees: the chains' first beads touch), where T_M is 24 % high; a calibrated
+# junction is within 0.5 % (single junctions 0.1 %, merges on the surfaces' grid 0.3 %).
+_CORNER_BIAS, _SPLIT_BIAS, _MERGE_BIAS, _TIGHT_MERGE, _TIGHT_MERGE_DEG = 0.047, 0.01, 0.005, 0.25, 32.5
+_CALIBRATED_JUNCTION = 0.005
 _REACH = 3.0  # pulse durations: pulses further apart do not meet
 _MISMATCH = 1.25  # bead impedance ratio beyond which the theory's interface is off by several %
 
@@ -134,13 +143,13 @@ def junction_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     ``chains`` (``(u, v) -> Pulse``)."""
     out: dict = {n: list(f) for n, f in _static_flags(scene, level).items()}
 
-    def add(node, condition, message, err):
-        out.setdefault(node, []).append(Flag(node, condition, err, message))
+    def add(node, condition, message, err, junction=None):
+        out.setdefault(node, []).append(Flag(node if junction is None else junction, condition, err, message))
 
-    unsettled: set = set()  # chains whose leading pulse left a calibrated merge of pulses apart
+    unsettled: dict = {}  # chain -> calibrated merges of pulses apart its leading pulse left, in a row
     for rec in scene.records:
         if isinstance(rec, FanOut) and rec.chain_in in unsettled:
-            unsettled.update(rec.chains_out)
+            unsettled.update((o, unsettled[rec.chain_in]) for o in rec.chains_out)
         if isinstance(rec, Merge):
             _merge_flags(scene, rec, chains, level, unsettled, add)
     return out
@@ -188,103 +197,132 @@ def _merge_flags(scene, rec, chains, level, unsettled, add) -> None:
     tau = math.exp(scene.log_duration[rec.chains_in[q1]] - SPEED * lf1)
     delta = (t2 - t1) / tau
     s_b = 1.0 / (1.0 + math.exp(lf1 - lf2))
-    if level == "theory" and delta <= _REACH and not (abs(lf1 - lf2) <= 1e-6 and delta <= 0.1):
-        err = _table(_THEORY_MERGE, s_b, delta)
+    if level == "theory" and not (abs(lf1 - lf2) <= 1e-6 and delta <= 0.1):
+        # the seed's rule passes the first pulse alone; beyond the reach that is all that happens (s = 0)
+        near = delta <= _REACH
+        err = _theory_merge_error(math.degrees(max(abs(b) for b in rec.bends)), s_b if near else 0.0,
+                                  min(delta, _REACH))
         if err > _FLAG_AT:
             add(rec.node, "unequal_merge",
                 f"pulses of {math.exp(lf1):.3g} and {math.exp(lf2):.3g} N meeting {delta:.2f} pulse durations "
-                "apart (the seed's rule passes only the first)", err)
+                "apart (the seed's rule passes only the first; measured on merges of 30-55 degrees)", err)
     if level == "calibrated" and rec.response is not None and delta <= _REACH:
         surf = rec.response.surfaces[q1]
         lo, hi = (math.log(max(surf.lookup(s_b, max(0.0, delta + h))[0], 1e-300)) for h in (-0.05, 0.05))
         slope = abs(hi - lo) / (min(delta + 0.05, _REACH) - max(0.0, delta - 0.05))
         if _OFFSET[0] <= delta <= _OFFSET[1]:
-            if any(i in unsettled for i in rec.chains_in):
+            depth = 1 + max(unsettled.get(i, 0) for i in rec.chains_in)
+            if depth >= _COMPOUND_DEPTH:
                 add(rec.node, "compound_merge",
-                    f"pulses meeting {delta:.2f} pulse durations apart, one of them the broad pulse of an "
-                    "earlier merge of pulses apart", MEASURED["compound_merge"]["calibrated"])
-            unsettled.add(rec.chain_out)
+                    f"pulses meeting {delta:.2f} pulse durations apart, the last of {depth} such merges in a row "
+                    "(a broad pulse the surfaces, measured with settled pulses, did not see)",
+                    MEASURED["compound_merge"]["calibrated"])
+            unsettled[rec.chain_out] = depth
         if slope > _SLOPE:
             add(rec.node, "steep_response",
                 f"pulses meeting {delta:.2f} pulse durations apart, where the measured response changes by "
                 f"{100 * slope / 10:.2g} % per 0.1 pulse duration of timing", MEASURED["steep_response"]["calibrated"])
     if delta >= 1.0 and lf2 < lf1 + math.log(_REFLECTION_RATIO):
         late = scene.edges[rec.chains_in[q2]]
-        add(("reflection", late[0]), "reflection",
+        add(("reflection", late[0], rec.chains_in[q2]), "reflection",
             f"at merge {rec.node!r} the pulse on {late[0]!r} -> {rec.node!r} arrives {delta:.2f} pulse "
             "durations after a pulse 2.5 times its size or more, whose reflection runs back up that chain first (the "
-            "passes carry forward pulses only)", MEASURED["reflection"][level])
+            "passes carry forward pulses only; flagged down the other branches of its split)", MEASURED["reflection"][level],
+            junction=rec.node)
 
 
 _TABLES: dict = {}
 
 
-def _table(t, s: float, delta: float) -> float:
-    surface = _TABLES.get(id(t))
-    if surface is None:
+def _theory_merge_error(bend_deg: float, s: float, delta: float) -> float:
+    """The measured error of the seed's rule at a merge of ``bend_deg``, linear in the angle between the
+    measured ones (the nearest measured angle outside them)."""
+    if not _theory_tables:
+        import json
+
         from .calibration import MergeSurface
 
-        surface = _TABLES[id(t)] = MergeSurface(t, t, t)
-    return surface.lookup(s, delta)[0]  # the surfaces' own interpolation, on this table
+        doc = json.loads(_THEORY_MERGE_FILE.read_text())
+        for a in doc["angles_deg"]:
+            t = tuple(map(tuple, doc["error"][f"{a:g}"]))
+            _theory_tables.append((float(a), MergeSurface(t, t, t)))
+    angles = [a for a, _ in _theory_tables]
+    k = min(max(bisect_right(angles, bend_deg) - 1, 0), len(angles) - 2)
+    (a0, m0), (a1, m1) = _theory_tables[k], _theory_tables[k + 1]
+    w = min(max((bend_deg - a0) / (a1 - a0), 0.0), 1.0)
+    e0, e1 = m0.lookup(s, delta)[0], m1.lookup(s, delta)[0]  # the surfaces' own interpolation
+    return e0 + w * (e1 - e0)
 
 
 def exit_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
-    """``exit -> tuple of Flag``: per exit, for every condition met on its way, its worst junction.
+    """``exit -> (flags, bound)``: per exit, for every condition met on its way, its worst junction,
+    and the bound on its |error| (:func:`expected_error`'s model, compounded along its paths).
 
     Carried forward through the records in topological order (linear in the scene: a
     paper network of 200 levels has 20,000 merges), so an exit lists at most one flag per
-    condition however many junctions on its paths meet it.
+    condition however many junctions on its paths meet it.  The bound multiplies, junction
+    by junction, ``1 + e`` of every junction's baseline and flags (the measured errors
+    compound: six corners 4 % off give 27 %), taking the worst input of a merge.
     """
     by_junction = junction_flags(scene, chains, level)
-    if not by_junction:
-        return {rec.node: () for rec in scene.exits}
     at: dict = {}
+    skip: dict = {}  # reflection flags go down every branch of their split but the late chain
     for node, flags in by_junction.items():
-        start = node[1] if isinstance(node, tuple) and len(node) == 2 and node[0] == "reflection" else node
-        at.setdefault(start, []).extend(flags)
+        if isinstance(node, tuple) and len(node) == 3 and node[0] == "reflection":
+            at.setdefault(node[1], []).extend(flags)
+            for f in flags:
+                skip[node[1], id(f)] = node[2]
+        else:
+            at.setdefault(node, []).extend(flags)
     carried: list = [None] * len(scene.edges)  # per chain: {condition: worst Flag} or None
+    bound: list = [0.0] * len(scene.edges)  # per chain: log(1 + bound)
     out = {}
     for rec in scene.records:
         if isinstance(rec, Exit):
             got = carried[rec.chain_in]
-            out[rec.node] = () if not got else tuple(sorted(got.values(), key=lambda f: f.condition))
+            flags = () if not got else tuple(sorted(got.values(), key=lambda f: f.condition))
+            end = max((math.inf if f.expected_error is None else f.expected_error for f in flags
+                       if f.condition in _EXIT_LEVEL), default=0.0)
+            out[rec.node] = (flags, max(math.expm1(bound[rec.chain_in]), end))
             continue
-        ins = () if isinstance(rec, Source) else (rec.chain_in,) if isinstance(rec, FanOut) else rec.chains_in
+        if isinstance(rec, Source):
+            continue
+        ins = (rec.chain_in,) if isinstance(rec, FanOut) else rec.chains_in
+        outs = rec.chains_out if isinstance(rec, FanOut) else (rec.chain_out,)
         here = [carried[i] for i in ins if carried[i]]
         own = at.get(rec.node, ())
-        if not own and len(here) <= 1:
-            worst = here[0] if here else None  # shared, never mutated
-        else:
-            worst = {}
-            for f in [f for d in here for f in d.values()] + list(own):
-                g = worst.get(f.condition)
-                if g is None or _worse(f, g):
-                    worst[f.condition] = f
-        for o in (rec.chains_out if isinstance(rec, FanOut) else (rec.chain_out,)):
+        log_in = max(bound[i] for i in ins) + math.log1p(_baseline(scene, rec, level))
+        for o in outs:
+            mine = [f for f in own if skip.get((rec.node, id(f))) != o]
+            if not mine and len(here) <= 1:
+                worst = here[0] if here else None  # shared, never mutated
+            else:
+                worst = {}
+                for f in [f for d in here for f in d.values()] + mine:
+                    g = worst.get(f.condition)
+                    if g is None or _worse(f, g):
+                        worst[f.condition] = f
             carried[o] = worst
+            bound[o] = log_in + sum(math.inf if f.expected_error is None else math.log1p(f.expected_error)
+                                    for f in mine if f.condition not in _EXIT_LEVEL)
     return out
+
+
+def _baseline(scene, rec, level) -> float:
+    """The |error| of an unflagged junction at ``level`` (module docstring)."""
+    if level != "theory":
+        return _CALIBRATED_JUNCTION
+    if isinstance(rec, FanOut):
+        if len(rec.chains_out) > 1:
+            return _SPLIT_BIAS
+        return _CORNER_BIAS if abs(rec.bends[0]) <= math.radians(60.0) + 1e-9 else 0.0  # steeper: its flag
+    return _TIGHT_MERGE if max(abs(b) for b in rec.bends) < math.radians(_TIGHT_MERGE_DEG) else _MERGE_BIAS
 
 
 def _worse(f: Flag, g: Flag) -> bool:
     fe = math.inf if f.expected_error is None else f.expected_error
     ge = math.inf if g.expected_error is None else g.expected_error
     return fe > ge
-
-
-def expected_error(level: str, word, flags) -> float:
-    """The bound on |error| of one exit at ``level``: its baseline and its flags' measured errors
-    (``inf`` where a flag's error was not measured)."""
-    if level == "dem":
-        return 0.0
-    if level == "theory":
-        s, c, _ = unpack_word(word) if isinstance(word, int) else word
-        base = (1 + _CORNER_BIAS) ** c * (1 + _SPLIT_BIAS) ** s - 1
-    else:
-        base = _CALIBRATED_BASE
-    worst = base
-    for f in flags:
-        worst = max(worst, math.inf if f.expected_error is None else f.expected_error)
-    return worst
 
 
 def choose_fidelity(bounds: dict, tolerance: float) -> tuple[str, str]:

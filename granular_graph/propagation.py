@@ -68,7 +68,7 @@ import networkx as nx
 from . import checks, engine
 from .compile import CompiledScene, Merge, compile_scene
 from .excitation import DEFAULT_STRIKER_VELOCITY, MAX_SOUND_SPEED_FRACTION, hertz_amplitude_limit, resolve_source
-from .envelope import exit_flags, expected_error
+from .envelope import exit_flags
 from .network import check_excitation
 
 __all__ = ["Pulse", "ExitRow", "Propagation", "CompiledScene", "compile_scene", "propagate", "DEFAULT_STRIKER_VELOCITY",
@@ -123,14 +123,13 @@ class ExitRow:
     def flags(self) -> tuple:
         """The :class:`~granular_graph.envelope.Flag` of every condition outside the level's envelope met on
         the way here (its worst junction each); computed on first use, for every exit at once."""
-        return () if self._envelope is None else self._envelope.flags(self.node)
+        return () if self._envelope is None else self._envelope.of(self.node)[0]
 
     @property
     def expected_error(self) -> float:
-        """The bound on this exit's |error| at its level (:func:`granular_graph.envelope.expected_error`)."""
-        if self._envelope is None:
-            return 0.0
-        return expected_error(self._envelope.level, (self.path["S"], self.path["C"], self.path["M"]), self.flags)
+        """The bound on this exit's |error| at its level: the measured errors of its junctions compounded
+        along its paths (:func:`granular_graph.envelope.exit_flags`); inf where a flag's error was not measured."""
+        return 0.0 if self._envelope is None else self._envelope.of(self.node)[1]
 
     def to_dict(self) -> dict:
         """JSON-ready dict; the node id printed as a string.  ``expected_error`` is None where
@@ -345,10 +344,10 @@ class _Envelope:
     def __init__(self, scene, chains, level):
         self.scene, self.chains, self.level, self._exits = scene, chains, level, None
 
-    def flags(self, node) -> tuple:
+    def of(self, node) -> tuple:
         if self._exits is None:
             self._exits = exit_flags(self.scene, {e: p[0] for e, p in self.chains.items()}, self.level)
-        return self._exits.get(node, ())
+        return self._exits.get(node, ((), 0.0))
 
 
 def envelope_flags(scene: CompiledScene, incident: dict | None = None) -> tuple:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import random
+import re
 
 import numpy as np
 import pytest
@@ -196,7 +197,7 @@ def test_predict_fidelity_auto_picks_the_calibrated_level_and_says_why(tmp_path,
     assert main(["predict", str(scene), "--fidelity", "auto", "--cache", str(cache), "--json"]) in (0, None)
     doc = json.loads(capsys.readouterr().out)
     assert doc["fidelity"]["level"] == "calibrated" and doc["coefficients"] == "calibrated"
-    assert doc["fidelity"]["why"].startswith("theory: expected error up to 54 % > 5 %; calibrated: up to 4 % <= 5 %")
+    assert re.match(r"theory: expected error up to 54 % > 5 %; calibrated: up to 0\.6\d* % <= 5 %", doc["fidelity"]["why"])
     assert len(list(cache.glob("*.json"))) == 1  # exactly the scene's one junction
     assert main(["predict", str(scene), "--fidelity", "auto", "--tolerance", "0.6"]) in (0, None)
     assert capsys.readouterr().out.startswith("fidelity: theory (theory: up to 54 % <= 60 %)")

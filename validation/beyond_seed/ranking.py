@@ -51,14 +51,15 @@ class _Exits:
         self.exits = rows
 
 
-def run(cache=None, out=print) -> dict:
+def run(cache=None, out=print, quick: bool = False) -> dict:
     lib = JunctionLibrary(cache or tempfile.mkdtemp(prefix="gg-junctions-"))
+    angles, beads, levels = ((35.0, 45.0, 55.0), (6, 16), (3,)) if quick else (ANGLES, BEADS, LEVELS_N)
     values = {lv: {o: [] for o in GOALS} for lv in ("dem", "theory", "calibrated")}
     labels = []
     t_dem = t_cal = 0.0
-    for n in LEVELS_N:
-        for nb in BEADS:
-            for a in ANGLES:
+    for n in levels:
+        for nb in beads:
+            for a in angles:
                 G = paper_network(n, a, nb)
                 theory = propagate(G)
                 t = time.perf_counter()

@@ -50,11 +50,16 @@ from pathlib import Path
 if not __package__:
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from validation.beyond_seed import levels  # noqa: E402
+import tempfile  # noqa: E402
+
+from validation.beyond_seed import levels, ranking  # noqa: E402
 
 
 def run(quick: bool = False) -> dict:
-    return levels.run(quick=quick, out=lambda *a, **k: None)
+    cache = tempfile.mkdtemp(prefix="gg-junctions-")  # built from nothing: its cost is measured
+    out = levels.run(quick=quick, cache=cache, out=lambda *a, **k: None)
+    out["ranking"] = ranking.run(cache=cache, out=lambda *a, **k: None, quick=quick)
+    return out
 
 
 def figures(result: dict, outdir: Path) -> list:
@@ -85,6 +90,21 @@ def summary(result: dict) -> str:
         lines.append(f"Flags, {level}: of {x['exits']} exits, {x['flagged']} flagged; {x['missed']} have an error "
                      f"above 10 % and above their stated expected error (missed), {x['false_alarm']} are flagged "
                      "with an error below 5 % (false alarms).")
+    rk = result.get("ranking")
+    if rk:
+        lines.append("")
+        lines.append(f"Ranking ({len(rk['labels'])} paper-network designs, `ranking.py`): Spearman rank correlation "
+                     "with the DEM, and the regret of each level's pick (the DEM value of the design it ranks best "
+                     "against the DEM's best; max and middle amplitudes minimised, exit_spread maximised):")
+        lines.append("")
+        lines.append("| objective | theory Spearman | theory regret | calibrated Spearman | calibrated regret |")
+        lines.append("|---|---|---|---|---|")
+        for o in ranking.GOALS:
+            t, c = rk["summary"][o, "theory"], rk["summary"][o, "calibrated"]
+            lines.append(f"| {o} | {t[0]:.3f} | {t[1]:.1%} | {c[0]:.3f} | {c[1]:.1%} |")
+        lines.append("")
+        lines.append(f"DEM {rk['dem_s']:.1f} s for the designs; the calibrated passes {rk['cal_s']:.1f} s with the "
+                     f"library's new junctions ({rk['library']}).")
     c = result["costs"]
     lines.append("")
     lines.append(f"Cost: DEM references {c['dem']:.1f} s in all; theory passes {c['theory']:.2f} s; calibrated "
