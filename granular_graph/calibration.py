@@ -143,8 +143,12 @@ class CalibrationSettings:
             raise GranularGraphError(f"calibration: mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.exit not in EXITS:
             raise GranularGraphError(f"calibration: exit must be one of {', '.join(EXITS)}, got {self.exit!r}")
+        if isinstance(self.wall, str):
+            from .materials import get_material
+
+            object.__setattr__(self, "wall", get_material(self.wall))
         if not isinstance(self.wall, Material):
-            raise GranularGraphError(f"calibration: wall must be a Material, got {self.wall!r}")
+            raise GranularGraphError(f"calibration: wall must be a Material or a preset name, got {self.wall!r}")
         checks.flag("calibration", "corner_backing", self.corner_backing)
         checks.integer("calibration", "extension_beads", self.extension_beads, low=1)
 
@@ -326,15 +330,18 @@ class JunctionLibrary:
     cache : str or Path, optional
         Directory of the on-disk cache (default :func:`default_cache_dir`); ``False``: memory only.
     settings : CalibrationSettings, optional
+    on_measure : callable, optional
+        Called as ``on_measure(description)`` before each new measurement (the CLI prints it).
     """
 
-    def __init__(self, cache=None, settings: CalibrationSettings | None = None):
+    def __init__(self, cache=None, settings: CalibrationSettings | None = None, on_measure=None):
         self.settings = settings or CalibrationSettings()
         if not isinstance(self.settings, CalibrationSettings):
             raise GranularGraphError(f"settings must be a CalibrationSettings, got {self.settings!r}")
         self.dir = None if cache is False else Path(default_cache_dir() if cache is None else cache)
         self.memory: dict = {}
         self.stats = LibraryStats()
+        self.on_measure = on_measure
 
     # -- the cache --------------------------------------------------------------------------------
     def _path(self, digest: str) -> Path:
@@ -360,9 +367,14 @@ class JunctionLibrary:
     def _store(self, key: dict, digest: str, value) -> None:
         if self.dir is None:
             return
-        self.dir.mkdir(parents=True, exist_ok=True)
         doc = {"key": key, "checksum": _digest(value), "value": value}
-        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".tmp-", suffix=".json")
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".tmp-", suffix=".json")
+        except OSError as exc:
+            raise GranularGraphError(f"junction cache {self.dir}: cannot write there ({exc.strerror or exc}); "
+                                     "give a writable directory (--cache DIR, JunctionLibrary(DIR)) or False "
+                                     "for memory only") from None
         try:
             with os.fdopen(fd, "w") as f:
                 json.dump(doc, f)
@@ -383,6 +395,11 @@ class JunctionLibrary:
             return self.memory[digest]
         value = self._load(key, digest)
         if value is None:
+            if self.on_measure is not None:
+                what = key.get("junction")
+                self.on_measure(f"measuring a {key.get('kind', what)} junction with the DEM "
+                                f"({'121 runs' if what == 'merge' else 'one run'}), bends "
+                                + ", ".join(f"{math.degrees(b):.4g}" for b in key.get("bends", ())) + " degrees")
             t0 = time.perf_counter()
             value = measure()
             self.stats.seconds += time.perf_counter() - t0

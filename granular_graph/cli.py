@@ -434,7 +434,11 @@ def _run_screen(args) -> int:
 def _library(args):
     from .calibration import JunctionLibrary
 
-    return JunctionLibrary(args.cache) if args.cache else JunctionLibrary()
+    def say(what):
+        if not getattr(args, "json", False):
+            print(f"granular-graph: {what}", file=sys.stderr)
+
+    return JunctionLibrary(args.cache if args.cache else None, on_measure=say)
 
 
 def _bound(result) -> float:

@@ -236,3 +236,12 @@ def test_screen_at_the_calibrated_level_equals_the_calibrated_pass(tmp_path):
     assert set(theory["key"]).isdisjoint(df["key"])  # another model, other rows: never mixed in one file
     with pytest.raises(GranularGraphError, match="model must be 'analytic', 'calibrated' or 'dem'"):
         screen(base, {"alpha_deg": [50.0]}, model="exact")
+
+
+def test_an_unwritable_cache_is_one_clear_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    lib = JunctionLibrary(blocker / "sub", SETTINGS_2D)
+    with pytest.raises(GranularGraphError, match=r"junction cache .*sub: cannot write there"):
+        lib.get({"junction": "test"}, lambda: [1.0])
+    assert CalibrationSettings(wall="steel_420c").wall is STEEL_420C
