@@ -62,7 +62,7 @@ import tempfile
 import time
 import warnings
 from bisect import bisect_right
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import networkx as nx
@@ -78,7 +78,7 @@ __all__ = ["CalibrationSettings", "JunctionLibrary", "LibraryStats", "MergeSurfa
            "calibrate_scene", "default_cache_dir", "CALIBRATION_VERSION", "S_GRID", "DELTA_GRID", "ENTRY_BEADS",
            "CALIBRATION_AMPLITUDE", "MIN_SOURCE_BEADS"]
 
-CALIBRATION_VERSION = 2
+CALIBRATION_VERSION = 3
 """Bumped whenever a measurement changes; part of every cache key."""
 
 ENTRY_BEADS = 20
@@ -99,6 +99,8 @@ DELTA_GRID = (0.0, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0)
 SETTLE_BEADS = 20
 """A merge run inside a network extends its outgoing chain by this many beads to see the pulse settle."""
 SETTLE_SEGMENT = 5  # the last beads of the extended chain: the settled amplitude
+MAX_EXTENSION_BEADS = 1000
+"""``CalibrationSettings.extension_beads`` at most this (the runs measure a few tens of beads)."""
 _ALONE_DELAY = 8.0  # pulse durations: b this late leaves a alone through the merge
 
 
@@ -150,10 +152,12 @@ class CalibrationSettings:
         if not isinstance(self.wall, Material):
             raise GranularGraphError(f"calibration: wall must be a Material or a preset name, got {self.wall!r}")
         checks.flag("calibration", "corner_backing", self.corner_backing)
-        checks.integer("calibration", "extension_beads", self.extension_beads, low=1)
+        checks.integer("calibration", "extension_beads", self.extension_beads, low=1, high=MAX_EXTENSION_BEADS)
 
     def key(self) -> dict:
-        return {"mode": self.mode, "exit": self.exit, "wall": asdict(self.wall), "corner_backing": self.corner_backing,
+        wall = [self.wall.name, repr(float(self.wall.density)), repr(float(self.wall.youngs_modulus)),
+                repr(float(self.wall.poisson_ratio))]  # what changes the answer; not its free-text source
+        return {"mode": self.mode, "exit": self.exit, "wall": wall, "corner_backing": self.corner_backing,
                 "extension_beads": self.extension_beads}
 
     def simulate_options(self, exit_mode: str) -> dict:
@@ -338,25 +342,42 @@ class JunctionLibrary:
         self.settings = settings or CalibrationSettings()
         if not isinstance(self.settings, CalibrationSettings):
             raise GranularGraphError(f"settings must be a CalibrationSettings, got {self.settings!r}")
+        if not (cache is None or cache is False or (isinstance(cache, (str, os.PathLike)) and str(cache) != "")):
+            raise GranularGraphError(f"cache must be a directory path, None (the user cache) or False (memory "
+                                     f"only), got {cache!r}")
+        if on_measure is not None and not callable(on_measure):
+            raise GranularGraphError(f"on_measure must be a function of one message, got {on_measure!r}")
         self.dir = None if cache is False else Path(default_cache_dir() if cache is None else cache)
+        if self.dir is not None and self.dir.exists() and not self.dir.is_dir():
+            raise GranularGraphError(f"junction cache {self.dir}: is a file, not a directory; give a directory "
+                                     "(--cache DIR, JunctionLibrary(DIR)) or False for memory only")
         self.memory: dict = {}
         self.stats = LibraryStats()
         self.on_measure = on_measure
+
+    def __getstate__(self):
+        # sent to executor workers: the caller's progress callback stays behind (it may be a closure)
+        state = dict(self.__dict__)
+        state["on_measure"] = None
+        return state
 
     # -- the cache --------------------------------------------------------------------------------
     def _path(self, digest: str) -> Path:
         return self.dir / f"{digest}.json"
 
-    def _load(self, key: dict, digest: str):
+    def _load(self, key: dict, digest: str, valid=None):
         if self.dir is None:
             return None
         p = self._path(digest)
         if not p.exists():
             return None
         try:
+            if not p.is_file():  # a directory, a FIFO: nothing to read (and a FIFO would block)
+                raise OSError(f"{p} is not a regular file")
             doc = json.loads(p.read_text())
-            ok = doc["key"] == key and doc["checksum"] == _digest(doc["value"]) and _finite(doc["value"])
-        except (OSError, ValueError, KeyError, TypeError):
+            ok = (doc["key"] == key and doc["checksum"] == _digest(doc["value"]) and _finite(doc["value"])
+                  and (valid is None or valid(doc["value"])))
+        except (OSError, ValueError, KeyError, TypeError, RecursionError):
             ok = False
         if not ok:
             warnings.warn(f"junction cache entry {p} is corrupted; measuring it again", RuntimeWarning, stacklevel=3)
@@ -379,21 +400,28 @@ class JunctionLibrary:
             with os.fdopen(fd, "w") as f:
                 json.dump(doc, f)
             os.replace(tmp, self._path(digest))
-        except BaseException:
+        except BaseException as exc:
             try:
                 os.unlink(tmp)
             except OSError:
                 pass
+            if isinstance(exc, OSError):
+                raise GranularGraphError(f"junction cache {self._path(digest)}: cannot write it "
+                                         f"({exc.strerror or exc}); remove it or give another --cache DIR") from None
             raise
 
-    def get(self, key: dict, measure):
-        """The value of ``key``: from memory, the disk, or ``measure()`` (then stored)."""
+    def get(self, key: dict, measure, valid=None):
+        """The value of ``key``: from memory, the disk, or ``measure()`` (then stored).
+
+        ``valid(value) -> bool`` checks a value read from the disk (its shape and range);
+        one that fails it is measured again, as a corrupted file is.
+        """
         key = {"version": CALIBRATION_VERSION, "dem": self.settings.key(), **key}
         digest = _digest(key)
         if digest in self.memory:
             self.stats.hits += 1
             return self.memory[digest]
-        value = self._load(key, digest)
+        value = self._load(key, digest, valid)
         if value is None:
             if self.on_measure is not None:
                 what = key.get("junction")
@@ -421,12 +449,14 @@ class JunctionLibrary:
 
     def fan_out(self, spec: dict) -> tuple:
         """Log coefficients of a fan-out ``spec`` (see :func:`calibrate_scene`), one per branch."""
-        return tuple(self.get({"junction": "fan_out", **spec}, lambda: self._measure_fan_out(spec)))
+        n = len(spec["bends"])
+        return tuple(self.get({"junction": "fan_out", **spec}, lambda: self._measure_fan_out(spec),
+                              lambda v: _numbers(v, n, -_LOG_RANGE, _LOG_RANGE)))
 
     def merge_surface(self, spec: dict) -> MergeSurface:
         """The surface of a two-input merge ``spec`` whose input 0 arrives first."""
         value = self.get({"junction": "merge", "s_grid": list(S_GRID), "delta_grid": list(DELTA_GRID), **spec},
-                         lambda: self._measure_merge(spec))
+                         lambda: self._measure_merge(spec), _valid_surface)
         return MergeSurface(*(tuple(map(tuple, value[k])) for k in ("r", "d", "q")))
 
     def _measure_fan_out(self, spec: dict) -> list:
@@ -503,6 +533,25 @@ class JunctionLibrary:
         if not _finite(value):
             raise GranularGraphError(f"calibration: a merge run gave no outgoing pulse ({spec})")
         return value
+
+
+_LOG_RANGE = 50.0  # |log coefficient| of a junction at most this (a factor e^50: beyond any physical junction)
+
+
+def _numbers(v, n: int, lo: float, hi: float) -> bool:
+    """``v`` is a list of ``n`` real numbers (not bools) in [lo, hi]."""
+    return (isinstance(v, list) and len(v) == n
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and lo <= x <= hi for x in v))
+
+
+def _valid_surface(v) -> bool:
+    if not (isinstance(v, dict) and set(v) == {"r", "d", "q"}):
+        return False
+    rows = len(S_GRID)
+    return (all(isinstance(v[k], list) and len(v[k]) == rows for k in "rdq")
+            and all(_numbers(row, len(DELTA_GRID), 1e-9, 10.0) for row in v["r"])
+            and all(_numbers(row, len(DELTA_GRID), -100.0, 100.0) for row in v["d"])
+            and all(_numbers(row, len(DELTA_GRID), -_LOG_RANGE, _LOG_RANGE) for row in v["q"]))
 
 
 def _speed(bead: Bead, f: float) -> float:

@@ -451,6 +451,8 @@ def _by_fidelity(G, args, kw):
 
     checks.finite_number("predict", "--tolerance", args.tolerance, low=0.0, high=1.0, inclusive=(False, True),
                          error=_UsageError)
+    if args.cache is not None and args.cache == "":
+        raise _UsageError("--cache: give a directory")
     if args.fidelity == "calibrated":
         lib = _library(args)
         result = propagate(G, coefficients="calibrated", library=lib, **kw)
@@ -470,6 +472,10 @@ def _by_fidelity(G, args, kw):
 def _print_dem_level(G, args, choice) -> int:
     from .dem import simulate
 
+    for opt, given in (("--plot", args.plot), ("--trailing", args.trailing)):
+        if given:
+            _warn(f"{opt} is for the analytic levels; the DEM level has none here (granular-graph dem "
+                  "SCENE --probes all records every bead)")
     expected = propagate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity)
     res = simulate(G, amplitude=args.amplitude, striker_velocity=args.striker_velocity, expected=expected)
     rows = res.exits_table()
@@ -518,6 +524,8 @@ def _run(args) -> int:
     fidelity = getattr(args, "fidelity", "theory")
     if fidelity == "theory":
         result = propagate(G, **kw)
+    elif fidelity == "dem":
+        return _print_dem_level(G, args, ("dem", "as asked"))
     else:
         result, choice = _by_fidelity(G, args, kw)
         if choice[0] == "dem":

@@ -31,7 +31,7 @@ condition               what                                            theory  
 ``compound_merge``      the 3rd calibrated merge of pulses apart in a   --             42 %
                         row: a broad pulse the surfaces did not see
                         (exit-level)
-``reflection``          a merge's second pulse >= 1 tau late and below  96 %           96 %
+``reflection``          a merge's second pulse >= 1 tau late and below  97 %           97 %
                         0.4 of the first: its reflection runs back up
                         the late chain and down the other branches of
                         its split (exit-level; not modelled)
@@ -67,14 +67,15 @@ MEASURED = {
     "mismatch": {"theory": 0.07, "calibrated": 0.001},
     "unequal_merge": {"theory": 0.685},
     "steep_response": {"calibrated": 0.36},
-    "reflection": {"theory": 0.96, "calibrated": 0.96},
+    "reflection": {"theory": 0.97, "calibrated": 0.97},
     "compound_merge": {"calibrated": 0.42},
     "uncalibrated": {"calibrated": None},
 }
-"""The measured error of each flagged condition per level (module docstring)."""
+"""The measured error of each flagged condition per level (module docstring), rounded up: a bound."""
 
-_STEEP = ((60.0, 0.01), (65.0, 0.07), (70.0, 0.38), (75.0, 0.54), (80.0, 0.74), (85.0, 0.90), (90.0, 1.0))
-"""Backed corner, theory against the 2d DEM: |error| at each bend (degrees)."""
+_STEEP = ((60.0, 0.01), (65.0, 0.075), (70.0, 0.385), (75.0, 0.55), (80.0, 0.74), (85.0, 0.905), (90.0, 1.0))
+"""Backed corner, theory against the 2d DEM: |error| at each bend (degrees), rounded up (measured 1.0, 7.0,
+38.0, 54.3, 73.7, 90.0 % at 60-85 degrees)."""
 
 _THEORY_MERGE_FILE = Path(__file__).parent / "data" / "theory_merge_error.json"
 """|theory / DEM - 1| of the seed's merge rule per angle over (s, Delta), measured with the junction library
@@ -165,7 +166,8 @@ def _static_flags(scene: CompiledScene, level: str) -> dict:
     out: dict = {}
 
     def add(node, condition, message, err):
-        out.setdefault(node, []).append(Flag(node, condition, err, message))
+        if err is None or err > _FLAG_AT:  # measured within a few % at this level: inside its envelope
+            out.setdefault(node, []).append(Flag(node, condition, err, message))
 
     for rec in scene.records:
         if isinstance(rec, FanOut):
@@ -331,14 +333,14 @@ def choose_fidelity(bounds: dict, tolerance: float) -> tuple[str, str]:
     Examples
     --------
     >>> choose_fidelity({"theory": 0.2, "calibrated": 0.04}, 0.05)
-    ('calibrated', 'theory: expected error up to 20 % > 5 %; calibrated: up to 4 % <= 5 %')
+    ('calibrated', 'theory: expected error up to 20 % > 5 %; calibrated: expected error up to 4 % <= 5 %')
     """
     why = []
     for level in ("theory", "calibrated"):
         b = bounds.get(level, math.inf)
         shown = "not measured" if math.isinf(b) else f"up to {100 * b:.3g} %"
         if b <= tolerance:
-            why.append(f"{level}: {shown} <= {100 * tolerance:.3g} %")
+            why.append(f"{level}: expected error {shown} <= {100 * tolerance:.3g} %")
             return level, "; ".join(why)
         why.append(f"{level}: expected error {shown} > {100 * tolerance:.3g} %")
     return "dem", "; ".join(why) + "; the DEM is the reference"

@@ -228,7 +228,7 @@ def propagate(
     merge_window: float = 0.1,
     prune_rtol: float = 1e-3,
     max_pulses: int = 64,
-    coefficients: str = "theory",
+    coefficients: str | None = None,
     library=None,
 ) -> Propagation:
     """Carry pulses through a scene (see the module docstring for the physics).
@@ -257,9 +257,10 @@ def propagate(
         Trailing pulses below this fraction of their chain's largest pulse are dropped.
     max_pulses : int
         At most this many pulses per chain (the leading one and the largest others).
-    coefficients : {"theory", "calibrated"}
-        The junction level for a graph (:func:`~granular_graph.compile.compile_scene`); a
-        compiled scene carries its own.
+    coefficients : {"theory", "calibrated"}, optional
+        The junction level (:func:`~granular_graph.compile.compile_scene`); default: a compiled
+        scene's own, the theory for a graph.  A compiled scene of another level is compiled
+        again from its graph at this one.
     library : JunctionLibrary, optional
         The calibrated level's junction library.
 
@@ -267,14 +268,13 @@ def propagate(
     -------
     Propagation
     """
-    if isinstance(G, CompiledScene):
-        if coefficients != G.coefficients and coefficients != "theory":
-            scene = compile_scene(G.graph, coefficients, library)
-        else:
-            scene = G
-    else:
-        scene = compile_scene(G, coefficients, library)
+    # the call's own options first: a bad one must not wait for a calibration's DEM runs
     check_excitation("propagate", amplitude=amplitude, striker_velocity=striker_velocity)
+    if isinstance(G, CompiledScene):
+        scene = G if coefficients is None or coefficients == G.coefficients else \
+            compile_scene(G.graph, coefficients, library)
+    else:
+        scene = compile_scene(G, "theory" if coefficients is None else coefficients, library)
     checks.flag("propagate", "leading_only", leading_only)
     checks.positive("propagate", "amplitude_rtol", amplitude_rtol, allow_zero=True)
     checks.positive("propagate", "merge_window", merge_window, allow_zero=True)
@@ -386,9 +386,11 @@ def _bend_flags(scene: CompiledScene) -> tuple:
         if steepest > limit:
             deg = math.degrees(steepest)
             kind = scene.graph.nodes[rec.node].get("kind", "junction")
+            measured = ("the pass underestimates (a backed corner: +61 % at 70, +281 % at 80 degrees, DEM over "
+                        "the pass)" if kind == "corner" else "the pass was not measured against the DEM at this "
+                        f"{kind}")
             out.append(f"{kind} {rec.node!r}: a bend of {deg:.4g} degrees is beyond {ANALYTIC_BEND_LIMIT_DEG:g} "
-                       "degrees, the steepest at which the analytic pass agrees with the DEM; beyond it the pass "
-                       "underestimates (a backed corner: +61 % at 70, +281 % at 80 degrees; check the scene with "
-                       "granular-graph compare)")
+                       f"degrees, the steepest at which the analytic pass agrees with the DEM; beyond it {measured}; "
+                       "check the scene with granular-graph compare")
     scene.__dict__["_flags"] = tuple(out)
     return scene.__dict__["_flags"]

@@ -189,18 +189,19 @@ def test_predict_fidelity_auto_picks_the_calibrated_level_and_says_why(tmp_path,
     scene = tmp_path / "steep.toml"
     scene.write_text('[network]\nbuilder = "corner"\nalpha_deg = 75.0\n')
     cache = tmp_path / "lib"
-    # the theory's measured error at 75 degrees is 54 %: flagged, one warning line pointing to compare
+    # the theory's measured error at 75 degrees is 54.3 % (bound 55 %): flagged, one warning line pointing to compare
     assert main(["predict", str(scene)]) in (0, None)
     out = capsys.readouterr()
-    assert "! steep_bend ~54%" in out.out
+    assert "! steep_bend ~55%" in out.out
     assert out.err.count("\n") == 2 and f"check with granular-graph compare {scene}" in out.err
     assert main(["predict", str(scene), "--fidelity", "auto", "--cache", str(cache), "--json"]) in (0, None)
     doc = json.loads(capsys.readouterr().out)
     assert doc["fidelity"]["level"] == "calibrated" and doc["coefficients"] == "calibrated"
-    assert re.match(r"theory: expected error up to 54 % > 5 %; calibrated: up to 0\.6\d* % <= 5 %", doc["fidelity"]["why"])
+    assert re.match(r"theory: expected error up to 55 % > 5 %; calibrated: expected error up to 0\.5 % <= 5 %",
+                    doc["fidelity"]["why"])
     assert len(list(cache.glob("*.json"))) == 1  # exactly the scene's one junction
     assert main(["predict", str(scene), "--fidelity", "auto", "--tolerance", "0.6"]) in (0, None)
-    assert capsys.readouterr().out.startswith("fidelity: theory (theory: up to 54 % <= 60 %)")
+    assert capsys.readouterr().out.startswith("fidelity: theory (theory: expected error up to 55 % <= 60 %)")
     assert main(["predict", str(scene), "--fidelity", "auto", "--tolerance", "-1"]) == 2
     assert "--tolerance" in capsys.readouterr().err
 
@@ -245,3 +246,64 @@ def test_an_unwritable_cache_is_one_clear_error(tmp_path):
     with pytest.raises(GranularGraphError, match=r"junction cache .*sub: cannot write there"):
         lib.get({"junction": "test"}, lambda: [1.0])
     assert CalibrationSettings(wall="steel_420c").wall is STEEL_420C
+
+
+def test_cache_entries_of_the_wrong_shape_or_kind_are_measured_again(tmp_path):
+    lib = JunctionLibrary(tmp_path, SETTINGS_2D)
+    G = corner(45.0, 20, 12)
+    good = compile_scene(G, "calibrated", lib).records[1].log_coefficients
+    (path,) = tmp_path.glob("*.json")
+    doc = json.loads(path.read_text())
+    for value in ([], [True], [1e308], [0.1, 0.2], {"a": 1}, [[0.1]]):
+        path.write_text(json.dumps({**doc, "value": value, "checksum": _digest(value)}))
+        with pytest.warns(RuntimeWarning, match="corrupted"):
+            again = compile_scene(G, "calibrated", JunctionLibrary(tmp_path, SETTINGS_2D))
+        assert again.records[1].log_coefficients == good
+    path.write_text("[" * 100000 + "]" * 100000)  # deeper than the JSON decoder recurses
+    with pytest.warns(RuntimeWarning, match="corrupted"):
+        compile_scene(G, "calibrated", JunctionLibrary(tmp_path, SETTINGS_2D))
+    path.unlink()
+    path.mkdir()  # an entry that is a directory: measured, then one error naming it
+    with pytest.warns(RuntimeWarning), pytest.raises(GranularGraphError, match="cannot write it"):
+        compile_scene(G, "calibrated", JunctionLibrary(tmp_path, SETTINGS_2D))
+
+
+def test_library_arguments_are_checked_before_any_run(tmp_path):
+    (tmp_path / "afile").write_text("")
+    for bad, match in ((123, "cache must be a directory path"), (True, "cache must be a directory path"),
+                       ("", "cache must be a directory path"), (tmp_path / "afile", "is a file, not a directory")):
+        with pytest.raises(GranularGraphError, match=match):
+            JunctionLibrary(bad)
+    with pytest.raises(GranularGraphError, match="on_measure must be a function"):
+        JunctionLibrary(False, on_measure=5)
+    with pytest.raises(GranularGraphError, match="extension_beads"):
+        CalibrationSettings(extension_beads=10**30)
+    # a bad amplitude is refused before the scene is calibrated
+    with pytest.raises(GranularGraphError, match="amplitude"):
+        propagate(y_merge(35.0), amplitude=-1.0, coefficients="calibrated", library=JunctionLibrary(False))
+
+
+def test_a_library_with_a_progress_callback_reaches_process_workers(tmp_path):
+    import pickle
+
+    lib = JunctionLibrary(tmp_path, SETTINGS_2D, on_measure=lambda msg: None)
+    copy = pickle.loads(pickle.dumps(lib))
+    assert copy.on_measure is None and copy.dir == lib.dir and copy.settings == lib.settings
+
+
+def test_cli_fidelity_dem_runs_the_dem_and_screen_calibrated_runs_on_workers(tmp_path, capsys):
+    from granular_graph.cli import main
+
+    scene = tmp_path / "c.toml"
+    scene.write_text('[network]\nbuilder = "corner"\nalpha_deg = 40.0\n')
+    assert main(["predict", str(scene), "--fidelity", "dem", "--json"]) in (0, None)
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["fidelity"] == {"level": "dem", "why": "as asked"} and doc["exits"][0]["amplitude"] > 0
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[network]\nbuilder = "corner"\n\n[vary]\nalpha_deg = [40.0, 70.0]\n\n'
+                     '[objective]\nname = "max_exit_amplitude"\n')
+    cache = tmp_path / "lib"
+    assert main(["screen", str(sweep), "--model", "calibrated", "--executor", "processes:1",
+                 "--cache", str(cache), "--json"]) in (0, None)
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert len(rows) == 2 and len(list(cache.glob("*.json"))) == 2

@@ -44,7 +44,7 @@ def run(quick: bool = False, classes=None, cache=None, out=print) -> dict:
     libs: dict = {}
     per_class: dict = defaultdict(lambda: defaultdict(list))
     costs: dict = defaultdict(float)
-    flags: dict = defaultdict(lambda: defaultdict(int))
+    flags: dict = defaultdict(lambda: defaultdict(int))  # counts, and "missed_exits": the misses by name
     rows = []
     for case in cases(quick):
         if classes and case.cls not in classes:
@@ -73,7 +73,10 @@ def run(quick: bool = False, classes=None, cache=None, out=print) -> dict:
                     e, bound = abs(res.exit(n).amplitude / f - 1), res.exit(n).expected_error
                     flags[level]["exits"] += 1
                     flags[level]["flagged"] += bool(res.exit(n).flags)
-                    flags[level]["missed"] += e > max(bound, 0.10)  # a >10 % error beyond its stated bound
+                    if e > max(bound, 0.10):  # a >10 % error beyond its stated bound
+                        flags[level]["missed"] += 1
+                        flags[level].setdefault("missed_exits", []).append(f"{case.label} {n} ({level}: error "
+                                                                          f"{e:.1%}, bound {bound:.1%})")
                     flags[level]["false_alarm"] += bool(res.exit(n).flags) and e < 0.05
             worst = max(errs, key=abs)
             line.append(f"{level} worst {worst:+7.1%}")
@@ -93,6 +96,8 @@ def run(quick: bool = False, classes=None, cache=None, out=print) -> dict:
         f = flags[level]
         out(f"flags, {level}: {f['exits']} exits, {f['flagged']} flagged, {f['missed']} with a >10 % error beyond "
             f"their expected error, {f['false_alarm']} flagged with an error below 5 %")
+        for m in f.get("missed_exits", []):
+            out(f"  missed: {m}")
     build = {str(k): v.stats.describe() for k, v in libs.items()}
     out(f"\ncosts: DEM references {costs['dem']:.1f} s; theory passes {costs['theory']:.2f} s; calibrated "
         f"passes incl. library build {costs['calibrated']:.1f} s")

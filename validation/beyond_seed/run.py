@@ -89,7 +89,8 @@ def summary(result: dict) -> str:
         x = f[level]
         lines.append(f"Flags, {level}: of {x['exits']} exits, {x['flagged']} flagged; {x['missed']} have an error "
                      f"above 10 % and above their stated expected error (missed), {x['false_alarm']} are flagged "
-                     "with an error below 5 % (false alarms).")
+                     "with an error below 5 % (false alarms)"
+                     + (": " + "; ".join(x["missed_exits"]) if x.get("missed_exits") else "") + ".")
     rk = result.get("ranking")
     if rk:
         lines.append("")
