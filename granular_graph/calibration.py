@@ -621,13 +621,15 @@ def _mirrored(bends: list) -> list:
     return [-b for b in bends] if first < 0 else bends
 
 
-def calibrate_scene(G, library: JunctionLibrary) -> SceneCalibration:
+def calibrate_scene(G, library: JunctionLibrary, layout=None) -> SceneCalibration:
     """Measure (or fetch) every junction of scene ``G``: exactly those it holds, each distinct one once.
 
     Parameters
     ----------
     G : networkx.DiGraph or CompiledScene
     library : JunctionLibrary
+    layout : Layout, optional
+        ``G``'s validated layout, when the caller has it (the compiler does).
 
     Returns
     -------
@@ -636,7 +638,7 @@ def calibrate_scene(G, library: JunctionLibrary) -> SceneCalibration:
         (listed in ``uncalibrated`` with the reason).
     """
     graph = getattr(G, "graph", G) if not isinstance(G, nx.DiGraph) else G
-    L = validated_layout(graph)
+    L = layout if layout is not None else validated_layout(graph)
     cal = SceneCalibration()
     exits = {n for n in L.order if L.kind[n] == "exit"}
     for n in L.order:

@@ -363,7 +363,7 @@ def calibrated(scene: CompiledScene, library=None) -> CompiledScene:
         library = JunctionLibrary()
     elif not isinstance(library, JunctionLibrary):
         raise GranularGraphError(f"library must be a JunctionLibrary, got {library!r}")
-    cal = calibrate_scene(scene.graph, library)
+    cal = calibrate_scene(scene.graph, library, scene.__dict__.get("_layout"))
     records = []
     for r in scene.records:
         if isinstance(r, FanOut):
