@@ -307,3 +307,10 @@ def test_cli_fidelity_dem_runs_the_dem_and_screen_calibrated_runs_on_workers(tmp
                  "--cache", str(cache), "--json"]) in (0, None)
     rows = json.loads(capsys.readouterr().out)["rows"]
     assert len(rows) == 2 and len(list(cache.glob("*.json"))) == 2
+
+
+def test_the_lens_example_is_flagged_at_the_theory_level():
+    from granular_graph.topologies import load_scene
+
+    row = propagate(load_scene("examples/lens_four_sources.toml")).exit("exit")
+    assert [f.condition for f in row.flags] == ["unequal_merge"] and row.expected_error > 0.52  # DEM: 52 % low
