@@ -87,10 +87,10 @@ def summary(result: dict) -> str:
     lines.append("")
     for level in ("theory", "calibrated"):
         x = f[level]
+        missed = f": {'; '.join(x['missed_exits'])}" if x.get("missed_exits") else ""
         lines.append(f"Flags, {level}: of {x['exits']} exits, {x['flagged']} flagged; {x['missed']} have an error "
-                     f"above 10 % and above their stated expected error (missed), {x['false_alarm']} are flagged "
-                     "with an error below 5 % (false alarms)"
-                     + (": " + "; ".join(x["missed_exits"]) if x.get("missed_exits") else "") + ".")
+                     f"above 10 % and above their stated expected error (missed{missed}); {x['false_alarm']} are "
+                     "flagged with an error below 5 % (false alarms).")
     rk = result.get("ranking")
     if rk:
         lines.append("")
