@@ -29,9 +29,14 @@ ratio out/in over the DEM's, so upstream errors cancel).  Where the theory parts
   6-7 % (brass, of nearly steel's impedance, 0.1 %).
 * *Reflections* (paper networks at 45-55 degrees and N >= 4): a merge's first pulse sends a
   reflection back up the other chain, whose own pulse is smaller and later; the reflection
-  reaches the upstream split first and runs down its other branch, where the DEM's leading pulse
-  is that reflection (exit 0 of N = 6, 55 degrees: DEM 1.29 N, pass 0.06 N).  Neither level
-  models backward pulses; both flag them.
+  reaches the upstream split just after that pulse left it and runs down the split's other
+  branch right behind the forward pulse there.  The DEM's leading-pulse measure takes the peak of
+  a bead's first pulse above threshold until its force falls back below it, so the two close
+  pulses read as one, of the larger's amplitude (N = 4, 55 degrees, 16-bead: the outer branch of
+  split.3.3 carries 1.15 N forward then 2.05 N of reflection 67 us later at its 4th bead; the
+  inner branch sees the 4.86 N reflection travelling backward; exit 0: DEM 1.04 N, pass 0.53 N;
+  N = 6, 55 degrees, 6-bead, exit 0: DEM 1.29 N, pass 0.06 N).  Neither level models backward
+  pulses; both flag them.
 * *Chains of offset merges* (plane-excited 5 x 6 honeycomb, N = 6 paper network at 30
   degrees): a merge fed by the broad pulse of an earlier offset merge responds as if the pulses
   were closer than the surfaces (measured with settled pulses) say -- 25-36 % low locally.
