@@ -314,3 +314,16 @@ def test_the_lens_example_is_flagged_at_the_theory_level():
 
     row = propagate(load_scene("examples/lens_four_sources.toml")).exit("exit")
     assert [f.condition for f in row.flags] == ["unequal_merge"] and row.expected_error > 0.52  # DEM: 52 % low
+
+
+def test_beyond_seed_validation_smoke(tmp_path):
+    # the campaign's scripts on their two cheapest classes (the full run is validation/beyond_seed/run.py)
+    from validation.beyond_seed import levels, run
+
+    lines = []
+    res = levels.run(quick=True, classes=["corner", "3-way split"], cache=tmp_path, out=lines.append)
+    med, worst, n = res["summary"]["corner", "theory"]
+    assert n == 2 and worst > 0.3  # the theory's corner at 70 degrees is 38 % off
+    assert res["summary"]["corner", "calibrated"][1] < 0.01
+    text = run.summary(res)
+    assert "| corner |" in text and "Flags, calibrated" in text and any(l.startswith("flags, theory") for l in lines)
