@@ -109,6 +109,14 @@ def default_cache_dir() -> Path:
 
     ``$GRANULAR_GRAPH_CACHE`` if set, else ``$XDG_CACHE_HOME/granular-graph/junctions``,
     else ``~/.cache/granular-graph/junctions``.
+
+    Examples
+    --------
+    >>> import os
+    >>> os.environ["GRANULAR_GRAPH_CACHE"] = "/tmp/my-junctions"
+    >>> str(default_cache_dir())
+    '/tmp/my-junctions'
+    >>> del os.environ["GRANULAR_GRAPH_CACHE"]
     """
     env = os.environ.get("GRANULAR_GRAPH_CACHE")
     if env:
@@ -130,6 +138,15 @@ class CalibrationSettings:
     wall : Material
     corner_backing : bool
     extension_beads : int
+
+    Examples
+    --------
+    >>> CalibrationSettings(mode="2d", wall="steel_420c").wall.name
+    'steel_420c'
+    >>> CalibrationSettings(mode="1d")
+    Traceback (most recent call last):
+    ...
+    granular_graph.errors.GranularGraphError: calibration: mode must be one of 3d, 2d, got '1d'
     """
 
     mode: str = "3d"
@@ -255,6 +272,13 @@ class MergeResponse:
     """The calibrated response of one two-input merge: a surface per order of arrival.
 
     ``surfaces[p]`` is the surface when input position ``p`` arrives first.
+
+    Examples
+    --------
+    >>> flat = tuple((0.75,) * len(DELTA_GRID) for s in S_GRID)
+    >>> zero = tuple((0.0,) * len(DELTA_GRID) for s in S_GRID)
+    >>> MergeResponse((MergeSurface(flat, zero, zero),) * 2).alone(1)
+    (0.75, 0.0, 0.0)
     """
 
     surfaces: tuple
@@ -305,7 +329,19 @@ class StackedResponse:
 
 
 def stack_responses(responses) -> "MergeResponse | StackedResponse":
-    """One merge's responses over the designs of a batch: the shared one, or a :class:`StackedResponse`."""
+    """One merge's responses over the designs of a batch: the shared one, or a :class:`StackedResponse`.
+
+    Examples
+    --------
+    >>> g = lambda v: tuple((v,) * len(DELTA_GRID) for s in S_GRID)
+    >>> a = MergeResponse((MergeSurface(g(0.5), g(0.0), g(0.0)),) * 2)
+    >>> b = MergeResponse((MergeSurface(g(0.7), g(0.0), g(0.0)),) * 2)
+    >>> stack_responses([a, a]) is a
+    True
+    >>> r, d, q = stack_responses([a, b, a]).alone(0)
+    >>> r.tolist()
+    [0.5, 0.7, 0.5]
+    """
     if all(r is responses[0] for r in responses):
         return responses[0]
     if any(r is None for r in responses):
@@ -336,6 +372,14 @@ class JunctionLibrary:
     settings : CalibrationSettings, optional
     on_measure : callable, optional
         Called as ``on_measure(description)`` before each new measurement (the CLI prints it).
+
+    Examples
+    --------
+    >>> lib = JunctionLibrary(False)          # memory only
+    >>> lib.get({"junction": "demo"}, lambda: [0.5]), lib.stats.runs
+    ([0.5], 1)
+    >>> lib.get({"junction": "demo"}, lambda: [9.9]), lib.stats.hits   # measured once
+    ([0.5], 1)
     """
 
     def __init__(self, cache=None, settings: CalibrationSettings | None = None, on_measure=None):
@@ -636,6 +680,16 @@ def calibrate_scene(G, library: JunctionLibrary, layout=None) -> SceneCalibratio
     SceneCalibration
         Fan-outs and two-input merges calibrated; merges of more chains keep the theory
         (listed in ``uncalibrated`` with the reason).
+
+    Examples
+    --------
+    >>> import math
+    >>> from granular_graph.topologies import y_split
+    >>> cal = calibrate_scene(y_split(40.0, 20, 12), JunctionLibrary(False, CalibrationSettings(mode="2d")))
+    >>> sorted((v, round(math.exp(lt), 3)) for (u, v), lt in cal.fan_out["split"].items())
+    [('exit.lower', 0.659), ('exit.upper', 0.659)]
+
+    (The seed's T_S at 40 degrees is 0.657; these branches end at free exits of the 2d DEM.)
     """
     graph = getattr(G, "graph", G) if not isinstance(G, nx.DiGraph) else G
     L = layout if layout is not None else validated_layout(graph)

@@ -349,8 +349,18 @@ def merge_calibrated(p: Pulses, log_duration, response, ops: Ops = SCALAR) -> li
     a's chain arriving first).  A pulse nobody meets passes alone (``s = 0``).
 
     Parameters and returns as :func:`merge_pulses` (``response`` a
-    :class:`~granular_graph.calibration.MergeResponse`).  With :data:`ARRAY`, one
-    pulse per chain.
+    :class:`~granular_graph.calibration.MergeResponse`), each output with the log of
+    its seen over its carried amplitude appended.  With :data:`ARRAY`, one pulse per chain.
+
+    Examples
+    --------
+    >>> from granular_graph.calibration import DELTA_GRID, S_GRID, MergeResponse, MergeSurface
+    >>> g = lambda v: tuple((v,) * len(DELTA_GRID) for s in S_GRID)
+    >>> resp = MergeResponse((MergeSurface(g(0.75), g(0.0), g(0.0)),) * 2)
+    >>> p = Pulses([0.0, 0.0], [math.log(10.0), math.log(10.0)], [0, 0], None)   # equal, together
+    >>> (valid, lf, t, w, parts, q), = merge_calibrated(p, [-9.0, -9.0], resp)
+    >>> round(math.exp(lf), 6), unpack_word(w)
+    (15.0, (0, 0, 1))
     """
     if not ops.scalar:
         return _merge_calibrated_rows(p, log_duration, response)

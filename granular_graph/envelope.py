@@ -113,6 +113,11 @@ class Flag:
     expected_error : float or None
         The largest |error| measured on the condition at this level (fraction); None: not measured.
     message : str
+
+    Examples
+    --------
+    >>> Flag("node.3.2", "unequal_merge", 0.31, "pulses of 16 and 8 N ...").to_dict()["expected_error"]
+    0.31
     """
 
     junction: object
@@ -141,7 +146,19 @@ def _impedance(bead) -> float:
 
 def junction_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     """``junction -> [Flag]`` of ``scene`` at ``level`` given the pass's leading pulses
-    ``chains`` (``(u, v) -> Pulse``)."""
+    ``chains`` (``(u, v) -> Pulse``).
+
+    Examples
+    --------
+    >>> from granular_graph.compile import compile_scene
+    >>> from granular_graph.propagation import propagate
+    >>> from granular_graph.topologies import focusing
+    >>> scene = compile_scene(focusing(2, branch_beads=8, multi_source=True))
+    >>> res = propagate(scene)
+    >>> flags = junction_flags(scene, {e: p[0] for e, p in res.chains.items()}, "theory")
+    >>> sorted({f.condition for fl in flags.values() for f in fl})
+    ['unequal_merge']
+    """
     out: dict = {n: list(f) for n, f in _static_flags(scene, level).items()}
 
     def add(node, condition, message, err, junction=None):
@@ -265,6 +282,17 @@ def exit_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     condition however many junctions on its paths meet it.  The bound multiplies, junction
     by junction, ``1 + e`` of every junction's baseline and flags (the measured errors
     compound: six corners 4 % off give 27 %), taking the worst input of a merge.
+
+    Examples
+    --------
+    >>> from granular_graph.compile import compile_scene
+    >>> from granular_graph.propagation import propagate
+    >>> from granular_graph.topologies import corner
+    >>> scene = compile_scene(corner(75.0))
+    >>> res = propagate(scene)
+    >>> (flags, bound), = exit_flags(scene, {e: p[0] for e, p in res.chains.items()}, "theory").values()
+    >>> [f.condition for f in flags], round(bound, 2)
+    (['steep_bend'], 0.55)
     """
     by_junction = junction_flags(scene, chains, level)
     at: dict = {}
