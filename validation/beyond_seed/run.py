@@ -27,16 +27,15 @@ ratio out/in over the DEM's, so upstream errors cancel).  Where the theory parts
 * *k-way splits*: the side branches of a 3-way split get 10 % (60 degrees) to 20 % (70) less
   than the theory, the middle 5 % more.  *Impedance mismatch*: steel into PTFE, aluminium, glass,
   6-7 % (brass, of nearly steel's impedance, 0.1 %).
-* *Reflections* (paper networks at 45-55 degrees and N >= 4): a merge's first pulse sends a
-  reflection back up the other chain, whose own pulse is smaller and later; the reflection
-  reaches the upstream split just after that pulse left it and runs down the split's other
-  branch right behind the forward pulse there.  The DEM's leading-pulse measure takes the peak of
-  a bead's first pulse above threshold until its force falls back below it, so the two close
-  pulses read as one, of the larger's amplitude (N = 4, 55 degrees, 16-bead: the outer branch of
-  split.3.3 carries 1.15 N forward then 2.05 N of reflection 67 us later at its 4th bead; the
-  inner branch sees the 4.86 N reflection travelling backward; exit 0: DEM 1.04 N, pass 0.53 N;
-  N = 6, 55 degrees, 6-bead, exit 0: DEM 1.29 N, pass 0.06 N).  Neither level models backward
-  pulses; both flag them.
+* *Reflections* (paper networks at 45-55 degrees and N >= 4): where a merge's two pulses arrive
+  far apart, the first one's reflection runs back up the other chain (at 55 degrees it carries
+  0.54 of the first pulse), and reflections reach junctions upstream that the forward pass has
+  long left.  At N = 4, 55 degrees, 16-bead, the probes show the outer split split.3.3 sending
+  its forward 1.15 N pulse into both branches and, about 160 us later, a second one of 2.1 N,
+  which no forward path carries.  The DEM's leading-pulse measure takes the peak of a bead's
+  first pulse above threshold until its force falls back below it, so the two close pulses read
+  as one of the larger's amplitude: exit 0 gets DEM 1.04 N, pass 0.53 N (N = 6, 55 degrees, 6-bead,
+  exit 0: DEM 1.29 N, pass 0.06 N).  Neither level models backward pulses; both flag them.
 * *Chains of offset merges* (plane-excited 5 x 6 honeycomb, N = 6 paper network at 30
   degrees): a merge fed by the broad pulse of an earlier offset merge responds as if the pulses
   were closer than the surfaces (measured with settled pulses) say -- 25-36 % low locally.
