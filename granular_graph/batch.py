@@ -273,9 +273,7 @@ def _run(batch, design, log_inc, amplitude_rtol, merge_window):
     t0 = batch.t0[design]
     res = engine.leading_pass(scene, list(log_inc.T), list(t0.T), amplitude_rtol=amplitude_rtol,
                               merge_window=merge_window, ops=engine.ARRAY, log_travel=travel, log_duration=duration)
-    # the calibrated level reports a chain's leading pulse as its chain shows it (engine.LeadingResult.shown)
-    lf = np.stack([np.broadcast_to(f + res.shown[rec.chain_in] if rec.chain_in in res.shown else f, len(design))
-                   for (f, _, _), rec in zip(res.exits, scene.exits)], axis=1)
+    lf = np.stack([np.broadcast_to(f, len(design)) for f, _, _ in res.exits], axis=1)
     t = np.stack([t for _, t, _ in res.exits], axis=1)
     w = np.stack([np.stack([np.broadcast_to(c, len(design)) for c in engine.unpack_word(w)], axis=1)
                   for _, _, w in res.exits], axis=1)

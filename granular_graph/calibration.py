@@ -72,6 +72,7 @@ from . import checks
 from .errors import GranularGraphError
 from .materials import VEROCLEAR, Bead, Material
 from .network import NODE_KINDS, validate, validated_layout
+from .solitary import wave_speed
 
 __all__ = ["CalibrationSettings", "JunctionLibrary", "LibraryStats", "MergeSurface", "MergeResponse", "SceneCalibration",
            "StackedSurface", "StackedResponse", "stack_responses",
@@ -101,7 +102,9 @@ SETTLE_BEADS = 20
 SETTLE_SEGMENT = 5  # the last beads of the extended chain: the settled amplitude
 MAX_EXTENSION_BEADS = 1000
 """``CalibrationSettings.extension_beads`` at most this (the runs measure a few tens of beads)."""
-_ALONE_DELAY = 8.0  # pulse durations: b this late leaves a alone through the merge
+_ALONE_DELAY = 8.0
+MERGE_RUNS = (len(S_GRID) - 1) * len(DELTA_GRID) + 1
+"""DEM runs of one merge surface: every (s, Delta) but s = 0, which is one run of a alone."""  # pulse durations: b this late leaves a alone through the merge
 
 
 def default_cache_dir() -> Path:
@@ -469,8 +472,8 @@ class JunctionLibrary:
         if value is None:
             if self.on_measure is not None:
                 what = key.get("junction")
-                self.on_measure(f"measuring a {key.get('kind', what)} junction with the DEM "
-                                f"({'121 runs' if what == 'merge' else 'one run'}), bends "
+                runs = f"{MERGE_RUNS} runs" if what == "merge" else "one run"
+                self.on_measure(f"measuring a {key.get('kind', what)} junction with the DEM ({runs}), bends "
                                 + ", ".join(f"{math.degrees(b):.4g}" for b in key.get("bends", ())) + " degrees")
             t0 = time.perf_counter()
             value = measure()
@@ -560,7 +563,7 @@ class JunctionLibrary:
             k = min(5, n_a - 1)
             t_k = res.chain_peaks("s.0", "m")[1][k]
             spacing = bead_a.diameter
-            t_a = t_k + (n_a - k) * spacing / _speed(bead_a, fa)
+            t_a = t_k + (n_a - k) * spacing / float(wave_speed(bead_a, fa))
             t_out = res.node_peak("m")[1]
             return f_out, (t_out - t_a) / tau, math.log(seen / f_out) if seen > 0 and f_out > 0 else math.nan
 
@@ -596,12 +599,6 @@ def _valid_surface(v) -> bool:
             and all(_numbers(row, len(DELTA_GRID), 1e-9, 10.0) for row in v["r"])
             and all(_numbers(row, len(DELTA_GRID), -100.0, 100.0) for row in v["d"])
             and all(_numbers(row, len(DELTA_GRID), -_LOG_RANGE, _LOG_RANGE) for row in v["q"]))
-
-
-def _speed(bead: Bead, f: float) -> float:
-    from .solitary import wave_speed
-
-    return float(wave_speed(bead, f))
 
 
 def _finite(value) -> bool:

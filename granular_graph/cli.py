@@ -30,6 +30,7 @@ from pathlib import Path
 import networkx as nx
 
 from . import checks
+from .envelope import FIDELITY_LEVELS
 from .errors import GranularGraphError
 from .propagation import Propagation, propagate
 from .topologies import load_scene, paper_network
@@ -68,7 +69,7 @@ def _parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("predict", help="analytic pass over a scene file")
     pr.add_argument("scene", metavar="SCENE.toml")
     excitation(pr)
-    pr.add_argument("--fidelity", choices=("theory", "calibrated", "auto", "dem"), default="theory",
+    pr.add_argument("--fidelity", choices=FIDELITY_LEVELS[:2] + ("auto",) + FIDELITY_LEVELS[2:], default="theory",
                     help="the seed's rules (default), DEM-calibrated junctions, the cheapest level whose measured "
                          "error meets --tolerance, or the DEM itself")
     pr.add_argument("--tolerance", type=float, default=0.05, metavar="FRACTION",

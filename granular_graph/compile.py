@@ -370,10 +370,8 @@ def calibrated(scene: CompiledScene, library=None) -> CompiledScene:
             got = cal.fan_out[r.node]
             r = replace(r, log_coefficients=tuple(got[scene.edges[o]] for o in r.chains_out))
         elif isinstance(r, Merge) and r.node in cal.merge:
-            resp = cal.merge[r.node]
-            # the response is keyed by the layout's input order; the record's follows the same
-            # predecessor order (validated_layout), checked here rather than assumed
-            r = replace(r, response=resp)
+            # both list a merge's inputs in the layout's predecessor order, so the surfaces line up
+            r = replace(r, response=cal.merge[r.node])
         records.append(r)
     out = replace(scene, records=tuple(records), coefficients="calibrated", calibration=cal)
     out.__dict__["_layout"] = scene.__dict__.get("_layout")

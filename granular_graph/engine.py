@@ -54,8 +54,9 @@ import numpy as np
 from .compile import CompiledScene, FanOut, Merge, Source
 from .contact import HERTZ
 
-__all__ = ["SCALAR", "ARRAY", "Ops", "LeadingResult", "DenseTable", "Pulses", "arrival", "before", "merge_pulses",
-           "first_out", "merge_calibrated", "SCALAR_NP", "CALIBRATED_REACH", "leading_pass", "trailing_pass", "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
+__all__ = ["SCALAR", "SCALAR_NP", "ARRAY", "Ops", "LeadingResult", "DenseTable", "Pulses", "arrival", "before",
+           "merge_pulses", "merge_calibrated", "CALIBRATED_REACH", "first_out", "leading_pass", "trailing_pass",
+           "TrailingResult", "unpack_word", "WORD_S", "WORD_C", "WORD_M", "SPEED"]
 
 SPEED = HERTZ.speed_exponent
 """The solitary-wave speed grows as F**SPEED (1/6 for Hertz)."""
@@ -161,9 +162,19 @@ class _ArrayOps(Ops):
         return np.zeros(np.shape(x), dtype=np.int64)
 
 
+def _exp(x: float) -> float:
+    # numpy's exp and log, also for one number: math's may differ from them in the last bit, and the
+    # calibrated level's scalar pass must agree with the batched one bit for bit
+    return float(np.exp(x))
+
+
+def _log(x: float) -> float:
+    return float(np.log(x))
+
+
 class _NumpyScalarOps(Ops):
-    exp = staticmethod(lambda x: float(np.exp(x)))
-    log = staticmethod(lambda x: float(np.log(x)))
+    exp = staticmethod(_exp)
+    log = staticmethod(_log)
 
 
 SCALAR = Ops()
@@ -396,16 +407,6 @@ def merge_calibrated(p: Pulses, log_duration, response, ops: Ops = SCALAR) -> li
     return out
 
 
-def _log(x: float) -> float:
-    # numpy's log and exp, also for one number: math's may differ from them in the last bit, and the
-    # batched pass must agree with the scalar one bit for bit
-    return float(np.log(x))
-
-
-def _exp(x: float) -> float:
-    return float(np.exp(x))
-
-
 def _merge_calibrated_rows(p: Pulses, log_duration, response) -> list:
     # One pulse per chain, two chains: a is the first to arrive, element by element.
     first = before(p.t[0], p.lf[0], p.w[0], p.t[1], p.lf[1], p.w[1])
@@ -458,7 +459,8 @@ class LeadingResult:
     chains : list
         Per chain ``(lf, t_start, t_end, word)`` of its leading pulse (``word`` packed: :func:`unpack_word`).
     exits : list
-        Per :class:`~granular_graph.compile.Exit` record, in record order, ``(lf, t, word)``.
+        Per :class:`~granular_graph.compile.Exit` record, in record order, ``(lf, t, word)``, ``lf`` as
+        its chain shows it (``shown`` added).
     merges : dict
         ``merge node -> bit mask of the input positions that formed its leading pulse``.
     shown : dict
@@ -532,7 +534,9 @@ def leading_pass(scene: CompiledScene, log_incident, t0, *, amplitude_rtol: floa
             word[o] = ops.zeros_like(lf[o])
             k_src += 1
         else:  # Exit
-            exits.append(arrive(rec.chain_in))
+            f, t1, w = arrive(rec.chain_in)
+            i = rec.chain_in
+            exits.append((f + shown[i] if i in shown else f, t1, w))
     return LeadingResult(chains, exits, merges, shown)
 
 

@@ -250,9 +250,6 @@ def _merge_flags(scene, rec, chains, level, unsettled, add) -> None:
             junction=rec.node)
 
 
-_TABLES: dict = {}
-
-
 def _theory_merge_error(bend_deg: float, s: float, delta: float) -> float:
     """The measured error of the seed's rule at a merge of ``bend_deg``, linear in the angle between the
     measured ones (the nearest measured angle outside them)."""
@@ -275,7 +272,8 @@ def _theory_merge_error(bend_deg: float, s: float, delta: float) -> float:
 
 def exit_flags(scene: CompiledScene, chains: dict, level: str) -> dict:
     """``exit -> (flags, bound)``: per exit, for every condition met on its way, its worst junction,
-    and the bound on its |error| (:func:`expected_error`'s model, compounded along its paths).
+    and the bound on its |error| (the baselines and measured errors of the module docstring, compounded along
+    its paths).
 
     Carried forward through the records in topological order (linear in the scene: a
     paper network of 200 levels has 20,000 merges), so an exit lists at most one flag per

@@ -173,7 +173,7 @@ class Propagation:
         DEM (:func:`envelope_flags`); empty inside it.  Per exit, ``ExitRow.flags`` holds
         the :class:`~granular_graph.envelope.Flag` of every junction on its way that is
         outside the envelope of this level, and ``ExitRow.expected_error`` the bound they
-        and the level's baseline give (:func:`granular_graph.envelope.expected_error`).
+        and the level's baseline give (:func:`granular_graph.envelope.exit_flags`).
     coefficients : str
         The junction level (``"theory"`` or ``"calibrated"``).
     merges : dict

@@ -706,10 +706,14 @@ def screen(
         if name in ("objective", "key"):
             raise SceneError(f"vary.{name}: the name of a result column; vary a scene parameter")
     result = _ResultFile(out, names + ["objective", "key"]) if out is not None else None  # before any design
-    tag = objective if model == "analytic" else ("dem", objective, sorted((dem_options or {}).items())) \
-        if model == "dem" else ("calibrated", objective, sorted(library.settings.key().items(), key=str))
-    keys = [design_key(_resolve(base, d), _objective_name(objective) if model == "analytic" else repr(tag))
-            for d in designs]
+    # a row's key names the model and what configures it, so rows of two models never mix in one file
+    if model == "analytic":
+        tag = _objective_name(objective)
+    elif model == "dem":
+        tag = repr(("dem", objective, sorted((dem_options or {}).items())))
+    else:
+        tag = repr(("calibrated", objective, sorted(library.settings.key().items(), key=str)))
+    keys = [design_key(_resolve(base, d), tag) for d in designs]
     from .topologies import from_spec
 
     # A bad base or parameter value fails here, once, naming its key, before anything runs: the first
