@@ -64,12 +64,12 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..contact import HERTZ
 
 __all__ = ["Law", "Beads", "Contacts", "Walls", "Channels", "Trackers", "Records", "contact_force",
-           "contact_energy", "law_bundle", "forces", "energy", "particle_force", "run", "VERLET", "RK4",
+           "contact_energy", "law_bundle", "forces", "energy", "particle_force", "run", "freeze", "VERLET", "RK4",
            "ELASTIC", "VISCOELASTIC", "TSUJI"]
 
 VERLET = 0
@@ -175,109 +175,132 @@ def contact_energy(law, k, delta):
 # velocity Verlet in run() needs it per bead).
 
 
+@njit(inline="always")
+def _wake(i, j, awake, bead_on, contact_on, bc_ptr, bc_pos, pblock):
+    """Wake the beads i, j of a contact that closed and switch on the blocks of them and of their
+    contacts (Blocks).  Threads adding one colour's forces may switch a block on at once: they all
+    write 1."""
+    for b in (i, j):
+        if awake[b] == 0:
+            awake[b] = 1
+            bead_on[b // BLOCK] = 1
+            for p in range(bc_ptr[b], bc_ptr[b + 1]):
+                contact_on[pblock[bc_pos[p]]] = 1
+
+
 @njit(cache=True, error_model="numpy")
-def _contacts3(u, vel, law, contacts, force, absf, awake, dforce):
+def _contacts3(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_hi, q0, q1, bead_on, bc_ptr,
+               bc_pos, pblock):
     ci, cj, ck, cr, cs, c0, cg = contacts
     damped = law is not None and law.damping != ELASTIC
     p = 0.0
-    for c in range(ci.shape[0]):
-        i = ci[c]
-        j = cj[c]
-        if awake[i] == 0 and awake[j] == 0:
-            continue  # neither bead has ever moved: the pair still just touches
-        ex = u[j, 0] - u[i, 0]
-        ey = u[j, 1] - u[i, 1]
-        ez = u[j, 2] - u[i, 2]
-        sx = cs[c, 0]
-        sy = cs[c, 1]
-        sz = cs[c, 2]
-        # d^2 - |s|^2 from the displacements alone: no cancellation of metre-sized terms
-        q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey) + ez * (2.0 * sz + ez)
-        if q < c0[c]:
-            r = cr[c]
-            d = np.sqrt(r * r - c0[c] + q)
-            delta = (c0[c] - q) / (r + d)  # = r - d, exactly as small as it is
-            # (the elastic law reads no rate: not computed, so the elastic loop is the old one)
-            rate = -((sx + ex) * (vel[j, 0] - vel[i, 0]) + (sy + ey) * (vel[j, 1] - vel[i, 1])
-                     + (sz + ez) * (vel[j, 2] - vel[i, 2])) / d if damped else 0.0
-            f, fd = contact_force(law, ck[c], cg[c], delta, rate)
-            s = f / d
-            fx = s * (sx + ex)
-            fy = s * (sy + ey)
-            fz = s * (sz + ez)
-            force[i, 0] -= fx
-            force[i, 1] -= fy
-            force[i, 2] -= fz
-            force[j, 0] += fx
-            force[j, 1] += fy
-            force[j, 2] += fz
-            ax = abs(fx)
-            ay = abs(fy)
-            az = abs(fz)
-            absf[i, 0] += ax
-            absf[i, 1] += ay
-            absf[i, 2] += az
-            absf[j, 0] += ax
-            absf[j, 1] += ay
-            absf[j, 2] += az
-            awake[i] = 1
-            awake[j] = 1
-            if damped:
-                p += fd * rate
-                sd = fd / d
-                dforce[i, 0] -= sd * (sx + ex)
-                dforce[i, 1] -= sd * (sy + ey)
-                dforce[i, 2] -= sd * (sz + ez)
-                dforce[j, 0] += sd * (sx + ex)
-                dforce[j, 1] += sd * (sy + ey)
-                dforce[j, 2] += sd * (sz + ez)
+    for q in range(q0, q1):  # the blocks of contacts switched on (Blocks)
+        if on[q] == 0:
+            continue
+        for cc in range(cb_lo[q], cb_hi[q]):
+            c = np.uint64(cc)  # unsigned indices: no wraparound test
+            i = np.uint64(ci[c])
+            j = np.uint64(cj[c])
+            if awake[i] == 0 and awake[j] == 0:
+                continue  # neither bead has ever moved: the pair still just touches
+            ex = u[j, 0] - u[i, 0]
+            ey = u[j, 1] - u[i, 1]
+            ez = u[j, 2] - u[i, 2]
+            sx = cs[c, 0]
+            sy = cs[c, 1]
+            sz = cs[c, 2]
+            # d^2 - |s|^2 from the displacements alone: no cancellation of metre-sized terms
+            q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey) + ez * (2.0 * sz + ez)
+            if q < c0[c]:
+                r = cr[c]
+                d = np.sqrt(r * r - c0[c] + q)
+                delta = (c0[c] - q) / (r + d)  # = r - d, exactly as small as it is
+                # (the elastic law reads no rate: not computed, so the elastic loop is the old one)
+                rate = -((sx + ex) * (vel[j, 0] - vel[i, 0]) + (sy + ey) * (vel[j, 1] - vel[i, 1])
+                         + (sz + ez) * (vel[j, 2] - vel[i, 2])) / d if damped else 0.0
+                f, fd = contact_force(law, ck[c], cg[c], delta, rate)
+                s = f / d
+                fx = s * (sx + ex)
+                fy = s * (sy + ey)
+                fz = s * (sz + ez)
+                force[i, 0] -= fx
+                force[i, 1] -= fy
+                force[i, 2] -= fz
+                force[j, 0] += fx
+                force[j, 1] += fy
+                force[j, 2] += fz
+                ax = abs(fx)
+                ay = abs(fy)
+                az = abs(fz)
+                absf[i, 0] += ax
+                absf[i, 1] += ay
+                absf[i, 2] += az
+                absf[j, 0] += ax
+                absf[j, 1] += ay
+                absf[j, 2] += az
+                if awake[i] == 0 or awake[j] == 0:
+                    _wake(i, j, awake, bead_on, on, bc_ptr, bc_pos, pblock)
+                if damped:
+                    p += fd * rate
+                    sd = fd / d
+                    dforce[i, 0] -= sd * (sx + ex)
+                    dforce[i, 1] -= sd * (sy + ey)
+                    dforce[i, 2] -= sd * (sz + ez)
+                    dforce[j, 0] += sd * (sx + ex)
+                    dforce[j, 1] += sd * (sy + ey)
+                    dforce[j, 2] += sd * (sz + ez)
     return p
 
 
 @njit(cache=True, error_model="numpy")
-def _contacts2(u, vel, law, contacts, force, absf, awake, dforce):
+def _contacts2(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_hi, q0, q1, bead_on, bc_ptr,
+               bc_pos, pblock):
     # The same law for beads confined to the plane (u has two columns).
     ci, cj, ck, cr, cs, c0, cg = contacts
     damped = law is not None and law.damping != ELASTIC
     p = 0.0
-    for c in range(ci.shape[0]):
-        i = ci[c]
-        j = cj[c]
-        if awake[i] == 0 and awake[j] == 0:
+    for q in range(q0, q1):  # the blocks of contacts switched on (Blocks)
+        if on[q] == 0:
             continue
-        ex = u[j, 0] - u[i, 0]
-        ey = u[j, 1] - u[i, 1]
-        sx = cs[c, 0]
-        sy = cs[c, 1]
-        q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey)
-        if q < c0[c]:
-            r = cr[c]
-            d = np.sqrt(r * r - c0[c] + q)
-            delta = (c0[c] - q) / (r + d)
-            rate = -((sx + ex) * (vel[j, 0] - vel[i, 0]) + (sy + ey) * (vel[j, 1] - vel[i, 1])) / d if damped else 0.0
-            f, fd = contact_force(law, ck[c], cg[c], delta, rate)
-            s = f / d
-            fx = s * (sx + ex)
-            fy = s * (sy + ey)
-            force[i, 0] -= fx
-            force[i, 1] -= fy
-            force[j, 0] += fx
-            force[j, 1] += fy
-            ax = abs(fx)
-            ay = abs(fy)
-            absf[i, 0] += ax
-            absf[i, 1] += ay
-            absf[j, 0] += ax
-            absf[j, 1] += ay
-            awake[i] = 1
-            awake[j] = 1
-            if damped:
-                p += fd * rate
-                sd = fd / d
-                dforce[i, 0] -= sd * (sx + ex)
-                dforce[i, 1] -= sd * (sy + ey)
-                dforce[j, 0] += sd * (sx + ex)
-                dforce[j, 1] += sd * (sy + ey)
+        for cc in range(cb_lo[q], cb_hi[q]):
+            c = np.uint64(cc)  # unsigned indices: no wraparound test
+            i = np.uint64(ci[c])
+            j = np.uint64(cj[c])
+            if awake[i] == 0 and awake[j] == 0:
+                continue  # neither bead has ever moved: the pair still just touches
+            ex = u[j, 0] - u[i, 0]
+            ey = u[j, 1] - u[i, 1]
+            sx = cs[c, 0]
+            sy = cs[c, 1]
+            q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey)
+            if q < c0[c]:
+                r = cr[c]
+                d = np.sqrt(r * r - c0[c] + q)
+                delta = (c0[c] - q) / (r + d)
+                rate = -((sx + ex) * (vel[j, 0] - vel[i, 0]) + (sy + ey) * (vel[j, 1] - vel[i, 1])) / d if damped else 0.0
+                f, fd = contact_force(law, ck[c], cg[c], delta, rate)
+                s = f / d
+                fx = s * (sx + ex)
+                fy = s * (sy + ey)
+                force[i, 0] -= fx
+                force[i, 1] -= fy
+                force[j, 0] += fx
+                force[j, 1] += fy
+                ax = abs(fx)
+                ay = abs(fy)
+                absf[i, 0] += ax
+                absf[i, 1] += ay
+                absf[j, 0] += ax
+                absf[j, 1] += ay
+                if awake[i] == 0 or awake[j] == 0:
+                    _wake(i, j, awake, bead_on, on, bc_ptr, bc_pos, pblock)
+                if damped:
+                    p += fd * rate
+                    sd = fd / d
+                    dforce[i, 0] -= sd * (sx + ex)
+                    dforce[i, 1] -= sd * (sy + ey)
+                    dforce[j, 0] += sd * (sx + ex)
+                    dforce[j, 1] += sd * (sy + ey)
     return p
 
 
@@ -341,84 +364,105 @@ _S2 = 1.0 / np.sqrt(2.0)
 
 
 @njit(cache=True, error_model="numpy")
-def _channels3(u, vel, law, channels, force, absf, awake, dforce):
+def _channels3(u, vel, law, channels, force, absf, awake, dforce, bead_on, b0, b1):
     # The v-channel of bead i: walls with normals (l + z)/sqrt2 and (-l + z)/sqrt2.
     cl, cwk, cwg = channels
     damped = law is not None and law.damping != ELASTIC
     p = 0.0
-    for i in range(u.shape[0]):
-        if awake[i] == 0:
+    n = u.shape[0]
+    for q in range(b0, b1):  # the blocks of beads switched on (Blocks)
+        if bead_on[q] == 0:
             continue
-        lx = cl[i, 0]
-        ly = cl[i, 1]
-        a = u[i, 0] * lx + u[i, 1] * ly
-        b = u[i, 2]
-        for sign in (1.0, -1.0):
-            delta = -(sign * a + b) * _S2
-            if delta > 0.0:
-                rate = -(sign * (vel[i, 0] * lx + vel[i, 1] * ly) + vel[i, 2]) * _S2 if damped else 0.0
-                fn, fd = contact_force(law, cwk[i], cwg[i], delta, rate)
-                f = fn * _S2
-                fx = sign * f * lx
-                fy = sign * f * ly
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += f
-                absf[i, 0] += abs(fx)
-                absf[i, 1] += abs(fy)
-                absf[i, 2] += f
-                if damped:
-                    p += fd * rate
-                    g = fd * _S2
-                    dforce[i, 0] += sign * g * lx
-                    dforce[i, 1] += sign * g * ly
-                    dforce[i, 2] += g
+        for ii in range(q * BLOCK, min(n, (q + 1) * BLOCK)):
+            i = np.uint64(ii)
+            if awake[i] == 0:
+                continue
+            lx = cl[i, 0]
+            ly = cl[i, 1]
+            a = u[i, 0] * lx + u[i, 1] * ly
+            b = u[i, 2]
+            for sign in (1.0, -1.0):
+                delta = -(sign * a + b) * _S2
+                if delta > 0.0:
+                    rate = -(sign * (vel[i, 0] * lx + vel[i, 1] * ly) + vel[i, 2]) * _S2 if damped else 0.0
+                    fn, fd = contact_force(law, cwk[i], cwg[i], delta, rate)
+                    f = fn * _S2
+                    fx = sign * f * lx
+                    fy = sign * f * ly
+                    force[i, 0] += fx
+                    force[i, 1] += fy
+                    force[i, 2] += f
+                    absf[i, 0] += abs(fx)
+                    absf[i, 1] += abs(fy)
+                    absf[i, 2] += f
+                    if damped:
+                        p += fd * rate
+                        g = fd * _S2
+                        dforce[i, 0] += sign * g * lx
+                        dforce[i, 1] += sign * g * ly
+                        dforce[i, 2] += g
     return p
 
 
 @njit(cache=True, error_model="numpy")
-def _channels2(u, vel, law, channels, force, absf, awake, dforce):
+def _channels2(u, vel, law, channels, force, absf, awake, dforce, bead_on, b0, b1):
     # Lateral walls with normals +l and -l: at most one is pressed.
     cl, cwk, cwg = channels
     damped = law is not None and law.damping != ELASTIC
     p = 0.0
-    for i in range(u.shape[0]):
-        if awake[i] == 0:
+    n = u.shape[0]
+    for q in range(b0, b1):  # the blocks of beads switched on (Blocks)
+        if bead_on[q] == 0:
             continue
-        lx = cl[i, 0]
-        ly = cl[i, 1]
-        s = u[i, 0] * lx + u[i, 1] * ly
-        if s != 0.0:
-            delta = abs(s)
-            vs = vel[i, 0] * lx + vel[i, 1] * ly if damped else 0.0
-            rate = vs if s > 0.0 else -vs
-            fm, fdm = contact_force(law, cwk[i], cwg[i], delta, rate)
-            f = -fm if s > 0.0 else fm
-            fx = f * lx
-            fy = f * ly
-            force[i, 0] += fx
-            force[i, 1] += fy
-            absf[i, 0] += abs(fx)
-            absf[i, 1] += abs(fy)
-            if damped:
-                p += fdm * rate
-                fd = -fdm if s > 0.0 else fdm
-                dforce[i, 0] += fd * lx
-                dforce[i, 1] += fd * ly
+        for ii in range(q * BLOCK, min(n, (q + 1) * BLOCK)):
+            i = np.uint64(ii)
+            if awake[i] == 0:
+                continue
+            lx = cl[i, 0]
+            ly = cl[i, 1]
+            s = u[i, 0] * lx + u[i, 1] * ly
+            if s != 0.0:
+                delta = abs(s)
+                vs = vel[i, 0] * lx + vel[i, 1] * ly if damped else 0.0
+                rate = vs if s > 0.0 else -vs
+                fm, fdm = contact_force(law, cwk[i], cwg[i], delta, rate)
+                f = -fm if s > 0.0 else fm
+                fx = f * lx
+                fy = f * ly
+                force[i, 0] += fx
+                force[i, 1] += fy
+                absf[i, 0] += abs(fx)
+                absf[i, 1] += abs(fy)
+                if damped:
+                    p += fdm * rate
+                    fd = -fdm if s > 0.0 else fdm
+                    dforce[i, 0] += fd * lx
+                    dforce[i, 1] += fd * ly
     return p
 
 
 @njit(cache=True, error_model="numpy")
 def _add_forces(u, vel, law, contacts, walls, channels, force, absf, awake, dforce):
-    """Add every force at (u, vel) to force / absf (and its damping part to dforce); returns the
-    dissipated power (W)."""
+    """Add every force at (u, vel) to force / absf (and its damping part to dforce) of beads all awake;
+    returns the dissipated power (W)."""
+    m = contacts.i.shape[0]
+    n = u.shape[0]
+    # every block of every bead and contact, in index order
+    nb = (m + BLOCK - 1) // BLOCK
+    cb_lo = np.arange(nb) * BLOCK
+    cb_hi = np.minimum(cb_lo + BLOCK, m)
+    con = np.ones(nb, np.uint8)
+    bon = np.ones((n + BLOCK - 1) // BLOCK, np.uint8)
+    none = np.empty(0, np.int64)  # (never read: every bead is awake)
     if u.shape[1] == 3:
-        p = _contacts3(u, vel, law, contacts, force, absf, awake, dforce)
-        p += _channels3(u, vel, law, channels, force, absf, awake, dforce)
+        p = _contacts3(u, vel, law, contacts, force, absf, awake, dforce, con, cb_lo, cb_hi, 0, nb, bon, none, none,
+                       none)
+        p += _channels3(u, vel, law, channels, force, absf, awake, dforce, bon, 0, bon.shape[0])
         p += _walls3(u, vel, law, walls, force, absf, awake, dforce)
     else:
-        p = _contacts2(u, vel, law, contacts, force, absf, awake, dforce)
-        p += _channels2(u, vel, law, channels, force, absf, awake, dforce)
+        p = _contacts2(u, vel, law, contacts, force, absf, awake, dforce, con, cb_lo, cb_hi, 0, nb, bon, none, none,
+                       none)
+        p += _channels2(u, vel, law, channels, force, absf, awake, dforce, bon, 0, bon.shape[0])
         p += _walls2(u, vel, law, walls, force, absf, awake, dforce)
     return p
 
@@ -490,125 +534,37 @@ def energy(u, vel, mass, law, contacts, walls, channels):
     return e
 
 
-_RK4_WEIGHTS = 6.0  # the sum of classical RK4's stage weights 1, 2, 2, 1
-
-
-@njit(cache=True, fastmath={"reassoc", "nsz", "contract"})
-def _kick_work(df, vf, hm, ff):
-    """Sum of F_d . (v_old + v_new) over the components of a half kick v_new = v_old + hm F, written
-    df (2 v_old + hm F) so that it is read before the kick: a reduction the compiler may vectorise
-    (reassociated: the work is booked to round-off, not in one fixed order)."""
-    w = 0.0
-    for k in range(df.shape[0]):
-        w += df[k] * (2.0 * vf[k] + hm[k] * ff[k])
-    return w
+@njit(cache=True, error_model="numpy")
+def _record(g, beads, law, contacts, walls, channels, records):
+    """The probe samples and the energy due at global step g (called only on such steps: a call
+    passing arrays costs reference counting)."""
+    pos, vel, inv_mass, mass, force, absf, awake, dforce = beads
+    probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, dissipated = records
+    if probe_stride > 0 and g % probe_stride == 0 and probe_count[0] < probe_out.shape[0]:
+        k = probe_count[0]
+        for p in range(probes.shape[0]):
+            q = 0.0
+            for a in range(absf.shape[1]):
+                q += absf[probes[p], a] * absf[probes[p], a]
+            probe_out[k, p] = 0.5 * np.sqrt(q)
+        probe_count[0] = k + 1
+    if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
+        energy_out[energy_count[0]] = energy(pos, vel, mass, law, contacts, walls, channels) + dissipated[0]
+        energy_count[0] += 1
 
 
 @njit(cache=True, error_model="numpy")
-def run(method, n_steps, dt, t0, step0, beads, law, contacts, walls, channels, trackers, records):
-    """Advance ``n_steps`` steps from time ``t0`` (global step ``step0``); returns the new time.
-
-    ``beads.force`` / ``beads.absf`` must hold the forces at the state on entry (they do on
-    exit); ``trackers.f2`` receives the squared particle forces of the beads whose leading
-    pulse is still being tracked.  Probe particle forces are written every
-    ``records.probe_stride`` steps and the total energy (kinetic + stored + dissipated so
-    far) every ``records.energy_stride`` steps (global step counter ``step0`` + k), into
-    the preallocated outputs at the rows given by ``probe_count[0]`` / ``energy_count[0]``,
-    which are advanced.
-
-    ``beads.awake[i]`` is 0 for a bead that has never moved nor felt a force: such a bead
-    stays exactly where it is, so velocity Verlet skips its contacts (unless the other end
-    is awake), walls and tracker; a contact that closes wakes both its beads.  RK4 treats
-    every bead as awake.
-    """
-    pos, vel, inv_mass, mass, force, absf, awake, dforce = beads
+def _trackers(absf, awake, trackers, t, bead_on, b0, b1):
+    """Advance the leading-pulse trackers of beads lo..hi-1 by one sample at time t.  Sleeping beads
+    feel nothing."""
     thr2, state, peak2, tpeak, left2, right2, prev2, f2 = trackers
-    probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, dissipated = records
-    n = pos.shape[0]
-    dim = pos.shape[1]
-    t = t0
-    h = 0.5 * dt
-    nd = n * dim
-    pf = pos.reshape(nd)
-    vf = vel.reshape(nd)
-    ff = force.reshape(nd)
-    af = absf.reshape(nd)
-    df = dforce.reshape(nd)
-    damped = law is not None and law.damping != ELASTIC
-    hm = np.empty(nd)  # half-kick factor per component
-    for i in range(n):
-        for a in range(dim):
-            hm[i * dim + a] = h * inv_mass[i]
-    if method == 1:
-        awake[:] = 1
-    x0 = np.empty_like(pos) if method == 1 else pos
-    v0 = np.empty_like(vel) if method == 1 else vel
-    kx = np.empty_like(pos) if method == 1 else pos
-    kv = np.empty_like(vel) if method == 1 else vel
-    for step in range(n_steps):
-        t = t0 + (step + 1) * dt
-        if method == 0 and not damped:
-            # Velocity Verlet, fused: kick + drift + clear the accumulators in one flat,
-            # vectorisable pass over the n * dim components (a no-op for sleeping beads) ...
-            for k in range(nd):
-                vf[k] += hm[k] * ff[k]
-                pf[k] += dt * vf[k]
-                ff[k] = 0.0
-                af[k] = 0.0
-            _add_forces(pos, vel, law, contacts, walls, channels, force, absf, awake, dforce)
-            # ... then the second kick.
-            for k in range(nd):
-                vf[k] += hm[k] * ff[k]
-        elif method == 0:
-            # The same step with a damped law, which sees the half-step velocity (as LAMMPS's
-            # velocity Verlet does): first order in the damping.  The work of the damping forces
-            # is booked exactly as the kicks do it: a half kick dv = (dt/2m) F changes the kinetic
-            # energy by (dt/2) F . (v_old + v_new) / 2, of which F_d's share is dissipated.
-            w = _kick_work(df, vf, hm, ff)
-            for k in range(nd):
-                vf[k] += hm[k] * ff[k]
-                pf[k] += dt * vf[k]
-                ff[k] = 0.0
-                af[k] = 0.0
-                df[k] = 0.0
-            _add_forces(pos, vel, law, contacts, walls, channels, force, absf, awake, dforce)
-            w += _kick_work(df, vf, hm, ff)
-            for k in range(nd):
-                vf[k] += hm[k] * ff[k]
-            dissipated[0] -= 0.25 * dt * w
-        else:
-            # Classical RK4 on (x, v): four force evaluations, weights 1, 2, 2, 1.
-            for i in range(n):
-                for a in range(dim):
-                    x0[i, a] = pos[i, a]
-                    v0[i, a] = vel[i, a]
-                    kx[i, a] = vel[i, a]
-                    kv[i, a] = force[i, a] * inv_mass[i]
-            pw = 0.0
-            if damped:  # the power at the stage-1 state (the forces on entry are those of this state)
-                pw = forces(pos, vel, law, contacts, walls, channels, force, absf, dforce)
-            for stage in range(3):
-                c = h if stage < 2 else dt
-                for i in range(n):
-                    for a in range(dim):
-                        pos[i, a] = x0[i, a] + c * vel[i, a]
-                        vel[i, a] = v0[i, a] + c * force[i, a] * inv_mass[i]
-                wgt = 2.0 if stage < 2 else 1.0
-                pw += wgt * forces(pos, vel, law, contacts, walls, channels, force, absf, dforce)
-                for i in range(n):
-                    for a in range(dim):
-                        kx[i, a] += wgt * vel[i, a]
-                        kv[i, a] += wgt * force[i, a] * inv_mass[i]
-            for i in range(n):
-                for a in range(dim):
-                    pos[i, a] = x0[i, a] + dt / _RK4_WEIGHTS * kx[i, a]
-                    vel[i, a] = v0[i, a] + dt / _RK4_WEIGHTS * kv[i, a]
-            forces(pos, vel, law, contacts, walls, channels, force, absf, dforce)
-            if damped:
-                dissipated[0] += dt / _RK4_WEIGHTS * pw
-        # Leading-pulse trackers, written out here: a helper taking the arrays would pay
-        # reference counting on every bead and step.  Beads still asleep feel nothing.
-        for i in range(n):
+    dim = absf.shape[1]
+    n = absf.shape[0]
+    for q in range(b0, b1):
+        if bead_on[q] == 0:
+            continue
+        for ii in range(q * BLOCK, min(n, (q + 1) * BLOCK)):
+            i = np.uint64(ii)
             s = state[i]
             if awake[i] == 0 or s == _DONE:
                 continue  # asleep, or its leading pulse is recorded
@@ -636,16 +592,412 @@ def run(method, n_steps, dt, t0, step0, beads, law, contacts, walls, channels, t
                     if x < 0.25 * peak2[i]:  # below half the peak force: the pulse has passed
                         state[i] = _DONE
             prev2[i] = x
-        g = step0 + step + 1
-        if probe_stride > 0 and g % probe_stride == 0 and probe_count[0] < probe_out.shape[0]:
-            k = probe_count[0]
-            for p in range(probes.shape[0]):
-                q = 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Velocity Verlet over the blocks of awake beads and active contacts, serial or on threads.
+#
+# A bead that has never moved nor felt a force does nothing in a step, so the loops run only
+# over the blocks (BLOCK consecutive beads, or contacts) holding an awake bead, or a contact with
+# one: where the pulse has not reached, no work, while each block's loop stays a flat, vectorised
+# loop in index order.  A contact that wakes a bead switches on the blocks of the bead and of its
+# contacts (:func:`_wake`).
+#
+# Large scenes store their contacts grouped by colour (:func:`contact_colours`; Blocks.ptr): no two
+# contacts of a colour share a bead, so threads add one colour's forces at once, and every bead's
+# forces are summed colour after colour whatever the number of threads: the result does not
+# depend on it, bit for bit (the damped work, a reassociated sum, to round-off).  A scene stored
+# in index order is one "colour" [0, m): its bead forces are summed exactly as before.
+
+#: Beads (and contacts) per block of the Verlet loops.
+BLOCK = 64
+
+Blocks = namedtuple("Blocks", "bead_on contact_on ptr first cb_lo cb_hi bc_ptr bc_pos pblock")
+Blocks.__doc__ = """Blocks of the Verlet step: per block of BLOCK beads its flag bead_on (uint8; on: holds an awake
+bead); per colour k, contacts ptr[k]:ptr[k+1] in contact blocks first[k]:first[k+1], block q
+covering cb_lo[q]:cb_hi[q], its flag contact_on; per bead its contacts' positions
+bc_pos[bc_ptr[i]:bc_ptr[i+1]], per contact its block pblock."""
+
+
+def blocks(awake: np.ndarray, contacts: Contacts, ptr: np.ndarray) -> Blocks:
+    """The :class:`Blocks` of beads flagged ``awake`` (numpy, O(n + m log m)); ``ptr``: colour boundaries."""
+    n, m = len(awake), len(contacts.i)
+    ci, cj = np.asarray(contacts.i, np.int64), np.asarray(contacts.j, np.int64)
+    bead = np.concatenate([ci, cj])
+    pos = np.concatenate([np.arange(m, dtype=np.int64)] * 2)
+    order = np.argsort(bead, kind="stable")
+    bc_ptr = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(bead, minlength=n), out=bc_ptr[1:])
+    ptr = np.asarray(ptr, np.int64)
+    size = np.diff(ptr)
+    nblk = -(-size // BLOCK)
+    first = np.zeros(len(ptr), np.int64)
+    np.cumsum(nblk, out=first[1:])
+    k_of = np.repeat(np.arange(len(size)), nblk)
+    j_of = np.arange(first[-1]) - first[k_of]
+    cb_lo = ptr[k_of] + j_of * BLOCK
+    cb_hi = np.minimum(cb_lo + BLOCK, ptr[k_of + 1])
+    k_of_pos = np.repeat(np.arange(len(size)), size)
+    pblock = first[k_of_pos] + (np.arange(m) - ptr[k_of_pos]) // BLOCK
+    bead_on = np.zeros(-(-n // BLOCK), np.uint8)
+    bead_on[np.flatnonzero(awake) // BLOCK] = 1
+    contact_on = np.zeros(len(cb_lo), np.uint8)
+    contact_on[pblock[(awake[ci] != 0) | (awake[cj] != 0)]] = 1
+    return Blocks(bead_on, contact_on, ptr, first, cb_lo.astype(np.int64), cb_hi.astype(np.int64), bc_ptr,
+                  pos[order], pblock.astype(np.int64))
+
+
+@njit(cache=True)
+def contact_colours(n, ci, cj):
+    """Greedy colouring of the contacts (pairs ci, cj of n beads) in index order: contact c gets the
+    smallest colour no earlier contact of its two beads has.  A chain takes 2 colours, a junction
+    of degree d at most 2 d - 1."""
+    m = ci.shape[0]
+    colour = np.empty(m, np.int64)
+    used = np.zeros(n, np.int64)  # per bead, a bit mask of its contacts' colours
+    for c in range(m):
+        taken = used[ci[c]] | used[cj[c]]
+        k = 0
+        while taken & (1 << k):
+            k += 1
+        colour[c] = k
+        used[ci[c]] |= 1 << k
+        used[cj[c]] |= 1 << k
+    return colour
+
+
+@njit(cache=True, error_model="numpy")
+def freeze(beads, contacts, channels, trackers, blk, quiet, v2_tol, delta_tol, hold, elapsed):
+    """Put quiet beads back to sleep; returns how many.
+
+    A bead is quiet when its leading pulse is recorded (tracker done), its speed^2 is below
+    ``v2_tol`` and every contact and channel wall of its overlaps by less than ``delta_tol``;
+    ``quiet[i]`` counts the steps it has been so (``elapsed`` since the last call), and at ``hold``
+    it is frozen: velocity and forces set to 0, asleep, held where it is.  A contact that closes on
+    it wakes it again, as any sleeping bead.  Blocks left with no awake bead (no contact with an
+    awake bead) are switched off.
+    """
+    u, vel, inv_mass, mass, force, absf, awake, dforce = beads
+    ci, cj, ck, cr, cs, c0, cg = contacts
+    state = trackers.state
+    cl = channels.lateral
+    n = u.shape[0]
+    dim = u.shape[1]
+    frozen = 0
+    for q in range(blk.bead_on.shape[0]):
+        if blk.bead_on[q] == 0:
+            continue
+        live = False
+        for ii in range(q * BLOCK, min(n, (q + 1) * BLOCK)):
+            i = np.uint64(ii)
+            if awake[i] == 0:
+                continue
+            calm = state[i] == _DONE
+            if calm:
+                v2 = 0.0
                 for a in range(dim):
-                    q += absf[probes[p], a] * absf[probes[p], a]
-                probe_out[k, p] = 0.5 * np.sqrt(q)
-            probe_count[0] = k + 1
-        if energy_stride > 0 and g % energy_stride == 0 and energy_count[0] < energy_out.shape[0]:
-            energy_out[energy_count[0]] = energy(pos, vel, mass, law, contacts, walls, channels) + dissipated[0]
-            energy_count[0] += 1
+                    v2 += vel[i, a] * vel[i, a]
+                calm = v2 < v2_tol
+            if calm:  # its channel walls
+                s = u[i, 0] * cl[i, 0] + u[i, 1] * cl[i, 1]
+                if dim == 3:
+                    calm = -(s + u[i, 2]) * _S2 < delta_tol and -(-s + u[i, 2]) * _S2 < delta_tol
+                else:
+                    calm = abs(s) < delta_tol
+            if calm:  # its contacts
+                for p in range(blk.bc_ptr[i], blk.bc_ptr[i + 1]):
+                    c = blk.bc_pos[p]
+                    qq = 0.0
+                    for a in range(dim):
+                        e_a = u[cj[c], a] - u[ci[c], a]
+                        qq += e_a * (2.0 * cs[c, a] + e_a)
+                    if qq < c0[c] and (c0[c] - qq) / (cr[c] + np.sqrt(cr[c] * cr[c] - c0[c] + qq)) >= delta_tol:
+                        calm = False
+                        break
+            if not calm:
+                quiet[i] = 0
+                live = True
+                continue
+            quiet[i] += elapsed
+            if quiet[i] < hold:
+                live = True
+                continue
+            awake[i] = 0
+            quiet[i] = 0
+            frozen += 1
+            for a in range(dim):
+                vel[i, a] = 0.0
+                force[i, a] = 0.0
+                absf[i, a] = 0.0
+                dforce[i, a] = 0.0
+        if not live:
+            blk.bead_on[q] = 0
+    if frozen:
+        for q in range(blk.contact_on.shape[0]):
+            if blk.contact_on[q] == 0:
+                continue
+            live = False
+            for c in range(blk.cb_lo[q], blk.cb_hi[q]):
+                if awake[ci[c]] != 0 or awake[cj[c]] != 0:
+                    live = True
+                    break
+            if not live:
+                blk.contact_on[q] = 0
+    return frozen
+
+
+@njit(cache=True, fastmath={"reassoc", "nsz", "contract"})
+def _kick_work(df, vf, hm, ff, lo, hi):
+    """Sum of F_d . (v_old + v_new) over the components lo..hi-1 of a half kick v_new = v_old + hm F,
+    written df (2 v_old + hm F) so that it is read before the kick: a reduction the compiler may
+    vectorise (reassociated: the work is booked to round-off, not in one fixed order)."""
+    w = 0.0
+    for kk in range(lo, hi):
+        k = np.uint64(kk)
+        w += df[k] * (2.0 * vf[k] + hm[k] * ff[k])
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def _kick_drift(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, b0, b1):
+    """Bead blocks b0..b1-1 switched on: first half kick, drift, accumulators cleared (flat loops over
+    their components, which vectorise); returns the kick work (damped laws)."""
+    nd = pf.shape[0]
+    w = 0.0
+    for q in range(b0, b1):
+        if bead_on[q] == 0:
+            continue
+        lo = q * BLOCK * dim
+        hi = min(nd, lo + BLOCK * dim)
+        if damped:
+            w += _kick_work(df, vf, hm, ff, lo, hi)
+        for kk in range(lo, hi):
+            k = np.uint64(kk)
+            vf[k] += hm[k] * ff[k]
+            pf[k] += dt * vf[k]
+            ff[k] = 0.0
+            af[k] = 0.0
+        if damped:
+            for kk in range(lo, hi):
+                df[np.uint64(kk)] = 0.0
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def _kick(vf, ff, df, hm, damped, dim, bead_on, b0, b1):
+    """Bead blocks b0..b1-1 switched on: second half kick; returns the kick work (damped laws)."""
+    nd = vf.shape[0]
+    w = 0.0
+    for q in range(b0, b1):
+        if bead_on[q] == 0:
+            continue
+        lo = q * BLOCK * dim
+        hi = min(nd, lo + BLOCK * dim)
+        if damped:
+            w += _kick_work(df, vf, hm, ff, lo, hi)
+        for kk in range(lo, hi):
+            k = np.uint64(kk)
+            vf[k] += hm[k] * ff[k]
+    return w
+
+
+@njit(inline="always")
+def _chunk(t, nchunk, lo, hi):
+    return lo + (t * (hi - lo)) // nchunk, lo + ((t + 1) * (hi - lo)) // nchunk
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _kick_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, nchunk):
+    w = np.zeros(nchunk)
+    for t in prange(nchunk):
+        a, b = _chunk(t, nchunk, 0, bead_on.shape[0])
+        w[t] = _kick_drift(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, a, b)
+    return w.sum()
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _kick_par(vf, ff, df, hm, damped, dim, bead_on, nchunk):
+    w = np.zeros(nchunk)
+    for t in prange(nchunk):
+        a, b = _chunk(t, nchunk, 0, bead_on.shape[0])
+        w[t] = _kick(vf, ff, df, hm, damped, dim, bead_on, a, b)
+    return w.sum()
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _contacts_par(u, vel, law, contacts, force, absf, awake, dforce, blk, q0, q1, nchunk):
+    """One colour's contact blocks q0..q1-1 on the threads (no two contacts share a bead)."""
+    on, cb_lo, cb_hi, bead_on, bc_ptr, bc_pos, pblock = blk.contact_on, blk.cb_lo, blk.cb_hi, blk.bead_on, \
+        blk.bc_ptr, blk.bc_pos, blk.pblock
+    for t in prange(nchunk):
+        a, b = _chunk(t, nchunk, q0, q1)
+        if u.shape[1] == 3:
+            _contacts3(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_hi, a, b, bead_on, bc_ptr,
+                       bc_pos, pblock)
+        else:
+            _contacts2(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_hi, a, b, bead_on, bc_ptr,
+                       bc_pos, pblock)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _channels_par(u, vel, law, channels, force, absf, awake, dforce, bead_on, nchunk):
+    for t in prange(nchunk):
+        a, b = _chunk(t, nchunk, 0, bead_on.shape[0])
+        if u.shape[1] == 3:
+            _channels3(u, vel, law, channels, force, absf, awake, dforce, bead_on, a, b)
+        else:
+            _channels2(u, vel, law, channels, force, absf, awake, dforce, bead_on, a, b)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _trackers_par(absf, awake, trackers, t, bead_on, nchunk):
+    for k in prange(nchunk):
+        a, b = _chunk(k, nchunk, 0, bead_on.shape[0])
+        _trackers(absf, awake, trackers, t, bead_on, a, b)
+
+
+@njit(cache=True, error_model="numpy")
+def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, trackers, records, blk, threads):
+    """Velocity Verlet over the blocks (notes above), on ``threads`` threads when > 1.
+
+    A damped law sees the half-step velocity (as LAMMPS's velocity Verlet does): first order in
+    the damping.  The work of the damping forces is booked exactly as the kicks do it: a half kick
+    dv = (dt/2m) F changes the kinetic energy by (dt/2) F . (v_old + v_new) / 2, of which F_d's
+    share is dissipated.
+    """
+    pos, vel, inv_mass, mass, force, absf, awake, dforce = beads
+    probe_stride, energy_stride, dissipated = records.probe_stride, records.energy_stride, records.dissipated
+    n = pos.shape[0]
+    dim = pos.shape[1]
+    t = t0
+    nd = n * dim
+    pf = pos.reshape(nd)
+    vf = vel.reshape(nd)
+    ff = force.reshape(nd)
+    af = absf.reshape(nd)
+    df = dforce.reshape(nd)
+    damped = law is not None and law.damping != ELASTIC
+    hm = np.empty(nd)  # half-kick factor per component
+    for i in range(n):
+        for a in range(dim):
+            hm[i * dim + a] = 0.5 * dt * inv_mass[i]
+    par = threads > 1
+    three = dim == 3
+    on = blk.bead_on
+    nbb = on.shape[0]
+    first = blk.first
+    for step in range(n_steps):
+        t = t0 + (step + 1) * dt
+        if par:
+            w = _kick_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, on, threads)
+        else:
+            w = _kick_drift(pf, vf, ff, af, df, hm, dt, damped, dim, on, 0, nbb)
+        for k in range(first.shape[0] - 1):  # colour after colour
+            q0 = first[k]
+            q1 = first[k + 1]
+            if par and q1 - q0 >= 4 * threads:
+                _contacts_par(pos, vel, law, contacts, force, absf, awake, dforce, blk, q0, q1, threads)
+            elif three:
+                _contacts3(pos, vel, law, contacts, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi,
+                           q0, q1, blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
+            else:
+                _contacts2(pos, vel, law, contacts, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi,
+                           q0, q1, blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
+        if par:
+            _channels_par(pos, vel, law, channels, force, absf, awake, dforce, on, threads)
+        elif three:
+            _channels3(pos, vel, law, channels, force, absf, awake, dforce, on, 0, nbb)
+        else:
+            _channels2(pos, vel, law, channels, force, absf, awake, dforce, on, 0, nbb)
+        if walls.bead.shape[0]:
+            if three:
+                _walls3(pos, vel, law, walls, force, absf, awake, dforce)
+            else:
+                _walls2(pos, vel, law, walls, force, absf, awake, dforce)
+        if par:
+            w += _kick_par(vf, ff, df, hm, damped, dim, on, threads)
+            _trackers_par(absf, awake, trackers, t, on, threads)
+        else:
+            w += _kick(vf, ff, df, hm, damped, dim, on, 0, nbb)
+            _trackers(absf, awake, trackers, t, on, 0, nbb)
+        if damped:
+            dissipated[0] -= 0.25 * dt * w
+        g = step0 + step + 1
+        if (probe_stride > 0 and g % probe_stride == 0) or (energy_stride > 0 and g % energy_stride == 0):
+            _record(g, beads, law, contacts, walls, channels, records)
+    return t
+
+
+_RK4_WEIGHTS = 6.0  # the sum of classical RK4's stage weights 1, 2, 2, 1
+
+
+@njit(cache=True, error_model="numpy")
+def run(method, n_steps, dt, t0, step0, beads, law, contacts, walls, channels, trackers, records, blocks,
+        threads):
+    """Advance ``n_steps`` steps from time ``t0`` (global step ``step0``); returns the new time.
+
+    ``beads.force`` / ``beads.absf`` must hold the forces at the state on entry (they do on
+    exit); ``trackers.f2`` receives the squared particle forces of the beads whose leading
+    pulse is still being tracked.  Probe particle forces are written every
+    ``records.probe_stride`` steps and the total energy (kinetic + stored + dissipated so
+    far) every ``records.energy_stride`` steps (global step counter ``step0`` + k), into
+    the preallocated outputs at the rows given by ``probe_count[0]`` / ``energy_count[0]``,
+    which are advanced.
+
+    ``beads.awake[i]`` is 0 for a bead that has never moved nor felt a force: such a bead
+    stays exactly where it is, so velocity Verlet skips its contacts (unless the other end
+    is awake), walls and tracker; a contact that closes wakes both its beads.  RK4 treats
+    every bead as awake.
+    """
+    if method == VERLET:
+        return _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, trackers, records, blocks,
+                       threads)
+    pos, vel, inv_mass, mass, force, absf, awake, dforce = beads
+    probes, probe_stride, probe_out, probe_count, energy_stride, energy_out, energy_count, dissipated = records
+    n = pos.shape[0]
+    dim = pos.shape[1]
+    t = t0
+    h = 0.5 * dt
+    damped = law is not None and law.damping != ELASTIC
+    awake[:] = 1
+    every = np.ones((n + BLOCK - 1) // BLOCK, np.uint8)
+    x0 = np.empty_like(pos)
+    v0 = np.empty_like(vel)
+    kx = np.empty_like(pos)
+    kv = np.empty_like(vel)
+    for step in range(n_steps):
+        t = t0 + (step + 1) * dt
+        # Classical RK4 on (x, v): four force evaluations, weights 1, 2, 2, 1.
+        for i in range(n):
+            for a in range(dim):
+                x0[i, a] = pos[i, a]
+                v0[i, a] = vel[i, a]
+                kx[i, a] = vel[i, a]
+                kv[i, a] = force[i, a] * inv_mass[i]
+        pw = 0.0
+        if damped:  # the power at the stage-1 state (the forces on entry are those of this state)
+            pw = forces(pos, vel, law, contacts, walls, channels, force, absf, dforce)
+        for stage in range(3):
+            c = h if stage < 2 else dt
+            for i in range(n):
+                for a in range(dim):
+                    pos[i, a] = x0[i, a] + c * vel[i, a]
+                    vel[i, a] = v0[i, a] + c * force[i, a] * inv_mass[i]
+            wgt = 2.0 if stage < 2 else 1.0
+            pw += wgt * forces(pos, vel, law, contacts, walls, channels, force, absf, dforce)
+            for i in range(n):
+                for a in range(dim):
+                    kx[i, a] += wgt * vel[i, a]
+                    kv[i, a] += wgt * force[i, a] * inv_mass[i]
+        for i in range(n):
+            for a in range(dim):
+                pos[i, a] = x0[i, a] + dt / _RK4_WEIGHTS * kx[i, a]
+                vel[i, a] = v0[i, a] + dt / _RK4_WEIGHTS * kv[i, a]
+        forces(pos, vel, law, contacts, walls, channels, force, absf, dforce)
+        if damped:
+            dissipated[0] += dt / _RK4_WEIGHTS * pw
+        _trackers(absf, awake, trackers, t, every, 0, every.shape[0])
+        g = step0 + step + 1
+        if (probe_stride > 0 and g % probe_stride == 0) or (energy_stride > 0 and g % energy_stride == 0):
+            _record(g, beads, law, contacts, walls, channels, records)
     return t

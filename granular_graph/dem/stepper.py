@@ -19,12 +19,19 @@ What a stepper records, besides the state:
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..errors import GranularGraphError
 from . import kernels
 
-__all__ = ["Stepper", "INTEGRATORS"]
+__all__ = ["Stepper", "INTEGRATORS", "PARALLEL_BEADS"]
+
+#: Scenes of at least this many beads store their contacts by colour and run velocity Verlet on
+#: numba's threads (``numba.set_num_threads``; validation/benchmarks/dem_parallel.py measured the
+#: crossover); smaller ones run serially, where starting the threads every step costs more than
+#: they save.
+PARALLEL_BEADS = 20_000
 
 INTEGRATORS = {"verlet": kernels.VERLET, "rk4": kernels.RK4}
 
@@ -49,6 +56,12 @@ class Stepper:
     energy_stride, energy_capacity : int
         Record the total energy every ``energy_stride`` steps (0: never), at most
         ``energy_capacity`` times.
+    freeze : (v_tol, delta_tol, hold), optional
+        Put beads behind the front back to sleep (velocity Verlet only): a bead whose
+        leading pulse is recorded, whose speed stays below ``v_tol`` (m/s) and whose
+        contacts and channel walls overlap by less than ``delta_tol`` (m) for ``hold``
+        seconds is frozen where it is, and woken by the next contact that closes on it
+        (:func:`~granular_graph.dem.kernels.freeze`).  Off by default.
 
     Attributes
     ----------
@@ -56,6 +69,8 @@ class Stepper:
         Time reached (s).
     steps : int
         Steps taken.
+    frozen : int
+        Beads put back to sleep so far (``freeze``).
 
     Examples
     --------
@@ -73,7 +88,7 @@ class Stepper:
 
     def __init__(self, model, dt: float, *, integrator: str = "verlet", thresholds=0.0, probes=(),
                  probe_stride: int = 0, probe_capacity: int = 0, energy_stride: int = 0,
-                 energy_capacity: int = 0):
+                 energy_capacity: int = 0, freeze=None):
         if integrator not in INTEGRATORS:
             raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
         self.model = model
@@ -95,21 +110,64 @@ class Stepper:
         self.trackers = kernels.Trackers(np.ascontiguousarray(thr**2), np.zeros(n, np.int8), np.zeros(n),
                                          np.full(n, np.nan), np.zeros(n), np.full(n, -1.0), np.zeros(n),
                                          np.zeros(n))
+        self._order = None
+        ptr = np.array([0, len(self.contacts.i)], np.int64)
+        if n >= PARALLEL_BEADS and len(self.contacts.i):
+            # large enough for threads: the contacts grouped by colour (kernels' notes), whatever the
+            # thread count, so that the result does not depend on it
+            colour = kernels.contact_colours(n, self.contacts.i, self.contacts.j)
+            self._order = np.argsort(colour, kind="stable")
+            self.contacts = kernels.Contacts(*(np.ascontiguousarray(a[self._order]) for a in self.contacts))
+            ptr = np.zeros(int(colour.max()) + 2, np.int64)
+            np.cumsum(np.bincount(colour, minlength=len(ptr) - 1), out=ptr[1:])
+        self.blocks = kernels.blocks(awake, self.contacts, ptr)
         probes = np.asarray(probes, dtype=np.int64).reshape(-1)
         self.records = kernels.Records(probes, int(probe_stride) if len(probes) else 0,
                                        np.zeros((int(probe_capacity), max(1, len(probes)))), np.zeros(1, np.int64),
                                        int(energy_stride), np.zeros(int(energy_capacity)), np.zeros(1, np.int64),
                                        np.zeros(1))
+        self._freeze = None
+        if freeze is not None:
+            v_tol, delta_tol, hold = (float(x) for x in freeze)
+            if self._method != kernels.VERLET:
+                raise GranularGraphError("freeze needs the verlet integrator (rk4 keeps every bead awake)")
+            if not (v_tol > 0 and delta_tol > 0 and hold > 0):
+                raise GranularGraphError(f"freeze = (v_tol, delta_tol, hold) must be positive, got {freeze!r}")
+            hold_steps = max(1, int(round(hold / self.dt)))
+            # checked every quarter hold: a bead is frozen within 1.25 hold of falling quiet
+            self._freeze = (v_tol**2, delta_tol, hold_steps, max(1, hold_steps // 4), np.zeros(n, np.int64))
+        self.frozen = 0
         self.time = 0.0
         self.steps = 0
         self._e0 = self.energy()
 
+    @property
+    def threads(self) -> int:
+        """Threads the next :meth:`step` runs on: numba's (``numba.get_num_threads()``) for a scene of at
+        least :data:`PARALLEL_BEADS` beads integrated by velocity Verlet, else 1."""
+        return numba.get_num_threads() if self._order is not None and self._method == kernels.VERLET else 1
+
     def step(self, n: int = 1) -> "Stepper":
         """Advance ``n`` steps (0 compiles or loads the kernel and does nothing); returns the stepper."""
-        self.time = kernels.run(self._method, int(n), self.dt, self.time, self.steps, self.beads, self.law,
-                                self.contacts, self.walls, self.channels, self.trackers, self.records)
-        self.steps += int(n)
+        n = int(n)
+        if self._freeze is None:
+            self._run(n)
+            return self
+        v2_tol, delta_tol, hold, every, quiet = self._freeze
+        while n > 0:
+            k = min(n, every - self.steps % every)  # checks on multiples of `every`, however step() is called
+            self._run(k)
+            n -= k
+            if self.steps % every == 0:
+                self.frozen += kernels.freeze(self.beads, self.contacts, self.channels, self.trackers, self.blocks,
+                                              quiet, v2_tol, delta_tol, hold, every)
         return self
+
+    def _run(self, n: int) -> None:
+        self.time = kernels.run(self._method, n, self.dt, self.time, self.steps, self.beads, self.law,
+                                self.contacts, self.walls, self.channels, self.trackers, self.records, self.blocks,
+                                self.threads)
+        self.steps += n
 
     @property
     def disp(self) -> np.ndarray:
@@ -154,7 +212,12 @@ class Stepper:
         e = self.beads.disp[c.j] - self.beads.disp[c.i]
         q = np.einsum("ij,ij->i", e, 2.0 * c.sep + e)
         d = np.sqrt(c.r * c.r - c.c0 + q)
-        return np.where(q < c.c0, (c.c0 - q) / (c.r + d), 0.0)
+        out = np.where(q < c.c0, (c.c0 - q) / (c.r + d), 0.0)
+        if self._order is not None:  # stored by colour: back to the model's contact order
+            back = np.empty_like(out)
+            back[self._order] = out
+            out = back
+        return out
 
     def leading_peaks(self) -> tuple[np.ndarray, np.ndarray]:
         """Per bead, the leading pulse's peak particle force (N) and time (s), refined by a parabola
