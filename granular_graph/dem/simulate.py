@@ -7,7 +7,11 @@ chooses the time step, the end time and the detection thresholds, integrates
 with a :class:`~granular_graph.dem.stepper.Stepper` and returns a frozen
 :class:`~granular_graph.dem.result.DemResult`.  Only what the scene needs is
 modelled: beads and walls of its chains, the probes asked for, and a run that
-ends once the slowest exit has seen its leading pulse.
+ends once the slowest exit has seen its leading pulse.  A run is planned (the
+model, time step, steps, thresholds and probes, every check below) and then
+assembled into its result by the same two steps whether it runs alone or with
+others: :func:`~granular_graph.dem.batch.simulate_many` integrates many planned
+scenes as one model.
 
 The DEM stands on its own: it does not run the analytic pass it is meant to
 check.  Its settings come from its own estimate of the leading pulse along
@@ -277,6 +281,33 @@ def simulate(
     >>> bool(abs(f[10:].mean() / 48.7 - 1) < 0.03)
     True
     """
+    options = _checked_options(mode=mode, integrator=integrator, dt=dt, t_end=t_end,
+                               striker_velocity=striker_velocity, amplitude=amplitude, source=source, exit=exit,
+                               wall=wall, sensor=sensor, extension_beads=extension_beads,
+                               corner_backing=corner_backing, probes=probes, probe_stride=probe_stride,
+                               energy_samples=energy_samples, safety=safety, threshold=threshold,
+                               max_bead_steps=max_bead_steps, on_estimate=on_estimate, law=law, damping=damping)
+    run = _plan(G, options, expected)
+    if on_estimate is not None:
+        on_estimate(run.estimate)
+    stepper = Stepper(run.model, run.dt, integrator=run.integrator, thresholds=run.thresholds,
+                      probes=run.probe_beads, probe_stride=run.probe_stride,
+                      probe_capacity=run.steps // run.probe_stride if len(run.probe_beads) else 0,
+                      energy_stride=run.energy_stride, energy_capacity=run.steps // run.energy_stride + 1)
+    wall_time = _advance(stepper, run.steps, progress)
+    peak, tpeak = stepper.leading_peaks()
+    probe_t, probe_force = stepper.probe_history()
+    energy_t, energy_ = stepper.energy_history()
+    return run.result(peak_force=peak, peak_time=tpeak, probe_t=probe_t, probe_force=probe_force, energy_t=energy_t,
+                      energy=energy_, final_pos=stepper.pos, final_vel=_widen(stepper.vel), wall_time_s=wall_time,
+                      dissipated=stepper.dissipated)
+
+
+def _checked_options(*, mode, integrator, dt, t_end, striker_velocity, amplitude, source, exit, wall, sensor,
+                     extension_beads, corner_backing, probes, probe_stride, energy_samples, safety, threshold,
+                     max_bead_steps, on_estimate, law, damping) -> dict:
+    """The run options of :func:`simulate` checked (module docstring) and ``damping`` folded into
+    ``law``: what :func:`_plan` takes, the same for every scene of a call."""
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise GranularGraphError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
     _check_options(safety, dt, t_end, probe_stride, energy_samples, threshold, max_bead_steps, on_estimate)
@@ -289,9 +320,65 @@ def simulate(
     if law.name == "hooke" and t_end is None:
         raise DemOptionError("a run with the hooke law needs t_end (s): the DEM's end-time estimate follows "
                              "Hertz solitary waves, which a linear chain does not carry")
-    model = build_model(G, mode=mode, wall=wall, source=source, striker_velocity=striker_velocity,
-                        amplitude=amplitude, exit=exit, sensor=sensor, extension_beads=extension_beads,
-                        corner_backing=corner_backing, law=law)
+    return {"mode": mode, "integrator": integrator, "dt": dt, "t_end": t_end, "striker_velocity": striker_velocity,
+            "amplitude": amplitude, "source": source, "exit": exit, "wall": wall, "sensor": sensor,
+            "extension_beads": extension_beads, "corner_backing": corner_backing, "probes": probes,
+            "probe_stride": probe_stride, "energy_samples": energy_samples, "safety": safety,
+            "threshold": threshold, "max_bead_steps": max_bead_steps, "law": law}
+
+
+@dataclass(frozen=True)
+class _Run:
+    """One scene's run, planned (:func:`_plan`) and not yet integrated: the model, its time step and
+    steps, the detection thresholds and probes; :meth:`result` assembles its :class:`DemResult`."""
+
+    graph: nx.DiGraph
+    model: DemModel
+    integrator: str
+    dt: float
+    steps: int
+    estimate: RunEstimate
+    thresholds: np.ndarray
+    probe_beads: np.ndarray
+    probe_stride: int
+    energy_stride: int
+    settings: dict
+
+    def result(self, *, peak_force, peak_time, probe_t, probe_force, energy_t, energy, final_pos, final_vel,
+               wall_time_s, dissipated, settings=None) -> DemResult:
+        """The :class:`DemResult` of this run from what its stepper recorded (``settings``: more entries)."""
+        return DemResult(
+            model=self.model,
+            graph=self.graph,
+            peak_force=peak_force,
+            peak_time=peak_time,
+            probe_beads=self.probe_beads,
+            probe_t=probe_t,
+            probe_force=probe_force,
+            energy_t=energy_t,
+            energy=energy,
+            final_pos=final_pos,
+            final_vel=final_vel,
+            dt=float(self.dt),
+            t_end=float(self.steps * self.dt),
+            steps=self.steps,
+            wall_time_s=wall_time_s,
+            integrator=self.integrator,
+            dissipated=dissipated,
+            settings={**self.settings, **(settings or {})},
+        )
+
+
+def _plan(G: nx.DiGraph, options: dict, expected=None) -> _Run:
+    """Compile ``G`` and choose its time step, steps, thresholds and probes (module docstring) for the
+    checked ``options`` (:func:`_checked_options`); refuses a run above its budget."""
+    law, integrator, safety, threshold = options["law"], options["integrator"], options["safety"], options["threshold"]
+    amplitude, striker_velocity = options["amplitude"], options["striker_velocity"]
+    dt, t_end = options["dt"], options["t_end"]
+    model = build_model(G, mode=options["mode"], wall=options["wall"], source=options["source"],
+                        striker_velocity=striker_velocity, amplitude=amplitude, exit=options["exit"],
+                        sensor=options["sensor"], extension_beads=options["extension_beads"],
+                        corner_backing=options["corner_backing"], law=law)
     excitation = _excitation(amplitude, striker_velocity)
     if expected is None:
         est = _estimate(G, model, resolve_excitation(G, **excitation))
@@ -299,8 +386,7 @@ def simulate(
         est = _from_analytic(G, model, expected)
     n = model.n_beads
     bead_of = model.beads
-    v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
-                 max(peak_particle_velocity(bead_of[i], est["ceiling"][i]) for i in range(n)))
+    v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))), _peak_velocity(bead_of, est["ceiling"]))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
     detect = est["detect"]
     if law.name == "hooke":  # thresholds from the striker's Hooke collision force, F = v sqrt(m k / 2)
@@ -326,10 +412,11 @@ def simulate(
         why.append(f"safety = {safety:g} steps per contact (default {DEFAULT_SAFETY:g})")
     if not why and t_end > 1e3 * tc:
         why.append(f"t_end = {t_end:.3g} s is {t_end / tc:.3g} contact times (a source's late start, long chains?)")
-    estimate = _check_cost(float(t_end) / float(dt), model.n_beads, dt, t_end, integrator, max_bead_steps,
+    estimate = _check_cost(float(t_end) / float(dt), model.n_beads, dt, t_end, integrator, options["max_bead_steps"],
                            "; ".join(why))
     steps = estimate.steps
-    probe_idx = _probe_beads(G, model, probes)
+    probe_idx = _probe_beads(G, model, options["probes"])
+    probe_stride = options["probe_stride"]
     if probe_stride is None:
         typical = est["typical"]
         tau = min(pulse_duration(bead_of[i], typical[i]) for i in probe_idx) if len(probe_idx) else t_end
@@ -341,21 +428,46 @@ def simulate(
             f"{len(probe_idx)} probes), above {MAX_RECORD_BYTES / 2**30:g} GiB; give probe_stride >= "
             f"{math.ceil(steps * len(probe_idx) * 8 / MAX_RECORD_BYTES)} or record fewer probes"
         )
-    energy_stride = max(1, steps // max(1, energy_samples))
-    if on_estimate is not None:
-        on_estimate(estimate)
-    stepper = Stepper(model, dt, integrator=integrator, thresholds=threshold * detect, probes=probe_idx,
-                      probe_stride=probe_stride, probe_capacity=steps // probe_stride if len(probe_idx) else 0,
-                      energy_stride=energy_stride, energy_capacity=steps // energy_stride + 1)
-    # A zero-step call compiles (or loads from the cache) the kernel, so the timing below is the run's.
+    energy_stride = max(1, steps // max(1, options["energy_samples"]))
+    return _Run(graph=G, model=model, integrator=integrator, dt=dt, steps=steps, estimate=estimate,
+                thresholds=threshold * detect, probe_beads=probe_idx, probe_stride=probe_stride,
+                energy_stride=energy_stride,
+                settings={**model.settings, "law": law, "excitation": excitation, "safety": safety,
+                          "threshold": threshold, "contact_time": tc, "probe_stride": probe_stride,
+                          "energy_stride": energy_stride, "estimate": "own" if expected is None else "expected"})
+
+
+def _peak_velocity(beads, ceiling) -> float:
+    """The largest peak bead velocity of the strongest pulse each bead can carry (``ceiling``, N):
+    :func:`~granular_graph.solitary.peak_particle_velocity` once per distinct (bead, ceiling)."""
+    seen = {}
+    for bead, f in zip(beads, ceiling):
+        if (bead, f) not in seen:
+            seen[bead, f] = peak_particle_velocity(bead, f)
+    return max(seen.values())
+
+
+def _advance(stepper: Stepper, steps: int, progress, stops=(), at_stop=None) -> float:
+    """Step ``stepper`` to ``steps`` steps; returns the wall time (s) of the stepping.
+
+    A zero-step call first compiles (or loads from the cache) the kernel, so the time is the run's.
+    The steps go in chunks of about 0.2 s, behind a progress bar when ``progress`` asks for one
+    (:func:`_want_progress`); the stepper also stops at every step count of ``stops`` (ascending)
+    and calls ``at_stop(steps_done)`` there.
+    """
     stepper.step(0)
     start = time.perf_counter()
     chunk = max(1, min(steps, 2000))
     bar = None
+    stops = iter(stops)
+    stop = next(stops, None)
     while stepper.steps < steps:
-        k = min(chunk, steps - stepper.steps)
+        k = min(chunk, steps - stepper.steps) if stop is None else min(chunk, stop - stepper.steps)
         stepper.step(k)
         done = stepper.steps
+        while stop is not None and done == stop:
+            at_stop(done)
+            stop = next(stops, None)
         elapsed = time.perf_counter() - start
         if bar is None and done < steps and _want_progress(progress, elapsed * steps / done):
             bar = _progress_bar(steps)
@@ -364,32 +476,7 @@ def simulate(
         chunk = max(1, min(steps - done, int(0.2 * done / max(elapsed, 1e-9)) or 1))  # ~0.2 s a chunk
     if bar is not None:
         bar.close()
-    wall_time = time.perf_counter() - start
-    peak, tpeak = stepper.leading_peaks()
-    probe_t, probe_force = stepper.probe_history()
-    energy_t, energy_ = stepper.energy_history()
-    return DemResult(
-        model=model,
-        graph=G,
-        peak_force=peak,
-        peak_time=tpeak,
-        probe_beads=probe_idx,
-        probe_t=probe_t,
-        probe_force=probe_force,
-        energy_t=energy_t,
-        energy=energy_,
-        final_pos=stepper.pos,
-        final_vel=_widen(stepper.vel),
-        dt=float(dt),
-        t_end=float(steps * dt),
-        steps=steps,
-        wall_time_s=wall_time,
-        integrator=integrator,
-        dissipated=stepper.dissipated,
-        settings={**model.settings, "law": law, "excitation": excitation, "safety": safety, "threshold": threshold,
-                  "contact_time": tc, "probe_stride": probe_stride, "energy_stride": energy_stride,
-                  "estimate": "own" if expected is None else "expected"},
-    )
+    return time.perf_counter() - start
 
 
 def _excitation(amplitude, striker_velocity) -> dict:
