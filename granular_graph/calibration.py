@@ -25,7 +25,10 @@ runs the DEM only for those it has not measured before.
 
 Every measurement uses the DEM's own leading-pulse convention (the analytic
 expectation of the run sets its detection threshold), so the library measures
-what a full DEM run of a scene measures.  The Hertz chain has no force scale,
+what a full DEM run of a scene measures.  A measurement's runs go to the DEM at
+once (:func:`~granular_graph.dem.simulate_many`: a merge surface's
+:data:`MERGE_RUNS` scenes in one batched model), which gives every scene its own
+run's numbers.  The Hertz chain has no force scale,
 so one amplitude (:data:`CALIBRATION_AMPLITUDE`) gives the coefficients at all.
 
 The cache
@@ -486,13 +489,15 @@ class JunctionLibrary:
         return value
 
     # -- measurements -----------------------------------------------------------------------------
-    def _simulate(self, G, exit_mode: str):
-        from .dem import simulate
+    def _simulate(self, graphs: list, exit_mode: str) -> list:
+        """The DEM runs of a measurement's scenes, all at once (:func:`~granular_graph.dem.simulate_many`:
+        the results of one :func:`~granular_graph.dem.simulate` call per scene)."""
+        from .dem import simulate_many
         from .propagation import propagate
 
-        self.stats.dem_runs += 1
-        return simulate(G, expected=propagate(G), max_bead_steps=None,
-                        **self.settings.simulate_options(exit_mode))
+        self.stats.dem_runs += len(graphs)
+        return simulate_many(graphs, expected=[propagate(G) for G in graphs], max_bead_steps=None,
+                             **self.settings.simulate_options(exit_mode))
 
     def fan_out(self, spec: dict) -> tuple:
         """Log coefficients of a fan-out ``spec`` (see :func:`calibrate_scene`), one per branch."""
@@ -513,7 +518,7 @@ class JunctionLibrary:
         ends = spec["ends"]
         out = [None] * len(ends)
         for mode in sorted(set(ends)):
-            res = self._simulate(G, "extend" if mode == "junction" else self.settings.exit)
+            (res,) = self._simulate([G], "extend" if mode == "junction" else self.settings.exit)
             f_in = chain_amplitude(res, "source", "j")
             for q, e in enumerate(ends):
                 if e == mode:
@@ -543,7 +548,7 @@ class JunctionLibrary:
         n_a = base.edges["s.0", "m"]["n_beads"]
         bead_a = base.edges["s.0", "m"].get("bead") or base.graph["bead"]
 
-        def run(fa, fb, delta):
+        def graph(fa, fb, delta):  # the run of one (s, Delta)
             G = base.copy()
             tau = tau_a1 * fa ** -SPEED
             ta = arrival(0.0, math.log(fa), scene.log_travel[ia])
@@ -551,7 +556,10 @@ class JunctionLibrary:
             lag = ta + delta * tau - tb0  # when b must start for its pulse to arrive delta * tau after a's
             G.nodes["s.0"].update(amplitude=fa, time=max(0.0, -lag))
             G.nodes["s.1"].update(amplitude=fb, time=max(0.0, lag))
-            res = self._simulate(G, exit_mode)
+            return G
+
+        def measured(res, fa):  # its (R (F_out), D, Q)
+            tau = tau_a1 * fa ** -SPEED
             if inside:
                 peaks = res.chain_peaks("m", "o")[0]
                 seen = segment_amplitude(peaks[:n_out]) if n_out else res.node_peak("m")[0]
@@ -568,13 +576,19 @@ class JunctionLibrary:
             return f_out, (t_out - t_a) / tau, math.log(seen / f_out) if seen > 0 and f_out > 0 else math.nan
 
         F = CALIBRATION_AMPLITUDE
-        f_out, dd, q = run(F, F * 1e-3, _ALONE_DELAY)  # b late and tiny: a alone
+        cases = [(F, F * 1e-3, _ALONE_DELAY)]  # b late and tiny: a alone
+        for s in S_GRID[1:]:
+            fa, fb = (F, F * s / (1 - s)) if s <= 0.5 else (F * (1 - s) / s, F)
+            cases += [(fa, fb, delta) for delta in DELTA_GRID]
+        runs = iter(zip(cases, self._simulate([graph(*c) for c in cases], exit_mode)))  # every run at once
+        (fa, fb, _), res = next(runs)
+        f_out, dd, q = measured(res, fa)
         for j in range(len(DELTA_GRID)):
             r[0][j], d[0][j], qq[0][j] = f_out / F, dd, q
-        for i, s in enumerate(S_GRID[1:], start=1):
-            fa, fb = (F, F * s / (1 - s)) if s <= 0.5 else (F * (1 - s) / s, F)
-            for j, delta in enumerate(DELTA_GRID):
-                f_out, dd, q = run(fa, fb, delta)
+        for i in range(1, len(S_GRID)):
+            for j in range(len(DELTA_GRID)):
+                (fa, fb, _), res = next(runs)
+                f_out, dd, q = measured(res, fa)
                 r[i][j], d[i][j], qq[i][j] = f_out / (fa + fb), dd, q
         value = {"r": r, "d": d, "q": qq}
         if not _finite(value):

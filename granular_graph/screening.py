@@ -640,6 +640,30 @@ def _exit_values(out: dict, i: int, res) -> None:
                 out[col][i] = value
 
 
+def _dem_results(designs: Designs, specs: list, dem_options, out: dict) -> dict:
+    """Design index -> DEM result of every feasible design (the others' errors go to ``out``), all the
+    designs in one batched DEM (:func:`~granular_graph.dem.simulate_many`: a run per design, at once)."""
+    from .dem import simulate_many
+    from .topologies import from_spec
+
+    graphs, where = [], []
+    for i, spec in enumerate(specs):
+        try:
+            graphs.append(from_spec(spec))
+            where.append(i)
+        except InfeasibleDesignError as exc:
+            out["error"][i] = str(exc)
+    try:
+        results = simulate_many(graphs, **(dem_options or {}))
+    except GranularGraphError as exc:
+        q = getattr(exc, "index", None)
+        if q is None:
+            raise
+        cause = exc.__cause__ if exc.__cause__ is not None else exc
+        raise type(exc)(f"design {designs.row(where[q])}: {cause}") from cause
+    return dict(zip(where, results))
+
+
 def _evaluate_one_by_one(base, designs: Designs, objectives, model, dem_options, library, exits) -> dict:
     from .propagation import propagate
 
@@ -653,17 +677,12 @@ def _evaluate_one_by_one(base, designs: Designs, objectives, model, dem_options,
             out[c][:] = v
         out["error"][:] = errors
         return out
+    dem = _dem_results(designs, specs, dem_options, out) if model == "dem" else None
     for i, spec in enumerate(specs):
         if model == "dem":
-            from .dem import simulate
-            from .topologies import from_spec
-
-            try:
-                G = from_spec(spec)
-            except InfeasibleDesignError as exc:
-                out["error"][i] = str(exc)
+            if i not in dem:  # infeasible: its error is in out
                 continue
-            res = _DemExits(simulate(G, **(dem_options or {})))
+            res = _DemExits(dem[i])
         else:
             scene, why = _built(spec, coefficients, library)
             if scene is None:
@@ -1233,8 +1252,10 @@ def screen(
         (every junction measured by small DEM runs once, then read from ``library``'s
         cache; the ``DataFrame``'s ``attrs["junction_library"]`` says what was measured when
         it ran in this process), or a DEM run per design (a campaign of a handful of
-        designs, seconds to minutes each, through the same executor); the objectives then
-        read the DEM's exits (the seed's measure, times from the source's peak).
+        designs, seconds to minutes each, through the same executor; the designs of a chunk
+        run in one batched DEM, :func:`~granular_graph.dem.simulate_many`, which gives each
+        design's own run); the objectives then read the DEM's exits (the seed's measure,
+        times from the source's peak).
     library : JunctionLibrary, optional
         The calibrated level's junctions (default: the user cache directory); workers of an
         executor share its disk cache.
@@ -1248,11 +1269,13 @@ def screen(
         Called with one line of news for the user (how many designs a resumed file held).
     confirm : int
         Run the DEM (``dem_options``) on the ``confirm`` best feasible designs by the first
-        objective, through the same executor, and fill their ``dem.<objective>`` (the
-        objective of the DEM's exits), ``gap.<objective>`` (model over DEM, minus 1) and, with
-        ``exits``, ``dem.F.<exit>`` columns; other rows hold NaN there.  A resumed sweep
-        confirms only the best designs not confirmed yet.  ``attrs["confirmation"]`` gives the
-        Spearman rank correlation of the model and the DEM over the confirmed designs.
+        objective, through the same executor (one batched DEM call per worker of a process
+        pool, or per design when an executor does not say how many workers it has), and fill
+        their ``dem.<objective>`` (the objective of the DEM's exits), ``gap.<objective>``
+        (model over DEM, minus 1) and, with ``exits``, ``dem.F.<exit>`` columns; other rows
+        hold NaN there.  A resumed sweep confirms only the best designs not confirmed yet.
+        ``attrs["confirmation"]`` gives the Spearman rank correlation of the model and the DEM
+        over the confirmed designs.
     best : {"min", "max"}
         Which end of the first objective is best (``min``: mitigation, the smallest exit force).
 
@@ -1486,12 +1509,58 @@ def screen(
     return frame
 
 
+def _same(x, y) -> bool:
+    """``x`` is ``y`` or equals it (False where equality has no single answer, as for arrays)."""
+    if x is y:
+        return True
+    try:
+        return bool(x == y)
+    except Exception:
+        return False
+
+
 def _evaluate_each(tasks, executor, **options) -> list:
-    """:func:`evaluate_designs` of every argument tuple of ``tasks``: in this process, or all submitted
-    to ``executor`` at once (DEM runs: seconds each)."""
+    """:func:`evaluate_designs` of every argument tuple of ``tasks`` (DEM confirmations: a design or a few
+    each), the outputs as if each ran alone.
+
+    Tasks that differ only in their designs and keys run as one: in this process all in one call, through
+    ``executor`` in one call per worker (a process or thread pool's ``max_workers``; a task each when the
+    executor does not say how many).  A DEM model runs every design of a call in one batched DEM
+    (:func:`~granular_graph.dem.simulate_many`), the same numbers as a run per design.
+    """
+    groups: list = []  # (the arguments but designs and keys, indices of its tasks)
+    for q, a in enumerate(tasks):
+        rest = (a[0], a[2], *a[4:])
+        for head, members in groups:
+            if len(head) == len(rest) and all(_same(x, y) for x, y in zip(head, rest)):
+                members.append(q)
+                break
+        else:
+            groups.append((rest, [q]))
+    # concurrent.futures' pools keep their size in _max_workers (no public name); others: None
+    workers = None if executor is None else getattr(executor, "_max_workers", None)
+    calls = []  # (task indices, merged arguments)
+    for (base, objectives, *after), members in groups:
+        parts = 1 if executor is None else min(len(members), workers or len(members))
+        for k in range(parts):
+            part = members[k::parts]
+            designs = [tasks[q][1] for q in part]
+            merged = Designs(designs[0].names, {n: np.concatenate([d.columns[n] for d in designs])
+                                                for n in designs[0].names})
+            keys = np.concatenate([np.asarray(tasks[q][3]) for q in part])
+            calls.append((part, (base, merged, objectives, keys, *after)))
     if executor is None:
-        return [evaluate_designs(*a, limit_threads=False, **options) for a in tasks]
-    return [f.result() for f in [executor.submit(evaluate_designs, *a, **options) for a in tasks]]
+        outs = [evaluate_designs(*a, limit_threads=False, **options) for _, a in calls]
+    else:
+        outs = [f.result() for f in [executor.submit(evaluate_designs, *a, **options) for _, a in calls]]
+    results: list = [None] * len(tasks)
+    for (part, _), out in zip(calls, outs):
+        start = 0
+        for q in part:
+            n = len(tasks[q][1])
+            results[q] = {c: v[start:start + n] for c, v in out.items()}
+            start += n
+    return results
 
 
 def _confirm(whole, base, designs, first, ranks, objectives, wide, keys, k, best, executor, dem_options, result):

@@ -75,6 +75,25 @@ def test_merge_surface_of_equal_coincident_pulses_is_the_seeds_recombination(lib
         assert v == pytest.approx(r0 * (1 - s), rel=0.02)
 
 
+def test_a_merge_surface_measured_in_one_batch_is_the_one_of_a_dem_run_per_scene(lib2d, monkeypatch):
+    # the library runs a merge's 121 scenes through simulate_many; one simulate() per scene gives the
+    # same surface: its amplitudes bit for bit, its departure delays (peak times) to round-off
+    import granular_graph.dem as dem
+
+    batched = calibrate_scene(y_merge(35.0, 12, 12), lib2d).merge["merge"].surfaces[0]
+    calls = []
+
+    def one_by_one(graphs, *, expected, **options):
+        calls.append(len(graphs))
+        return [simulate(G, expected=e, **options) for G, e in zip(graphs, expected)]
+
+    monkeypatch.setattr(dem, "simulate_many", one_by_one)
+    single = calibrate_scene(y_merge(35.0, 12, 12), JunctionLibrary(False, SETTINGS_2D)).merge["merge"].surfaces[0]
+    assert calls == [len(S_GRID[1:]) * len(DELTA_GRID) + 1]  # one call of every run of the surface
+    assert batched.r == single.r and batched.q == single.q
+    np.testing.assert_allclose(batched.d, single.d, rtol=1e-12, atol=1e-13)
+
+
 def _surface(seed):
     rng = random.Random(seed)
     grid = lambda: tuple(tuple(rng.uniform(0.2, 1.0) for _ in DELTA_GRID) for _ in S_GRID)  # noqa: E731

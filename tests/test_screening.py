@@ -308,6 +308,30 @@ def test_confirmed_rows_carry_the_dem_of_the_best_designs_as_the_dem_command_giv
     assert read_rows(out)["dem.objective"].notna().sum() == 2
 
 
+def test_dem_confirmations_and_dem_sweeps_run_their_designs_in_one_batched_dem(monkeypatch):
+    import granular_graph.dem as dem
+    from granular_graph.dem import simulate
+
+    calls = []
+    batched = dem.simulate_many
+
+    def counted(graphs, **options):
+        calls.append(len(graphs))
+        return batched(graphs, **options)
+
+    monkeypatch.setattr(dem, "simulate_many", counted)
+    vary = {"alpha_deg": [30.0, 35.0, 40.0, 50.0]}
+    df = screen(YSPLIT, vary, confirm=3, dem_options={"mode": "2d"})
+    sweep = screen(YSPLIT, vary, model="dem", dem_options={"mode": "2d"})
+    assert calls == [3, 4]  # the confirmations at once; the sweep's one chunk at once
+    confirmed = df[df["dem.objective"].notna()]
+    for alpha, value in zip(confirmed["alpha_deg"], confirmed["dem.objective"]):
+        G = from_spec({"network": {**YSPLIT["network"], "alpha_deg": alpha}})
+        alone = max(row["amplitude"] for row in simulate(G, mode="2d").exits_table())
+        assert value == alone  # amplitudes of a batch are the single run's, bit for bit
+        assert sweep.loc[sweep["alpha_deg"] == alpha, "objective"].item() == alone
+
+
 def test_confirm_is_refused_on_a_dem_sweep_and_best_is_checked():
     with pytest.raises(GranularGraphError, match="the sweep runs the DEM already"):
         screen(YSPLIT, {"alpha_deg": [35.0]}, model="dem", confirm=1)
