@@ -14,6 +14,10 @@ Run:  python validation/benchmarks/dem_speed.py [--full]
   LAMMPS's viscoelastic and tsuji damping, as a ratio to the elastic run (target <= 1.3).
 * First-call time (numba compilation + run) in a fresh process with an empty
   numba cache, and again with the cache filled.
+* LAMMPS beside this DEM, when it is installed (``pip install '.[lammps]'``, or an
+  ``lmp`` executable with the GRANULAR package on the PATH): the same 2,000-bead
+  chains, same dt and steps, one rank (``lammps_chain.py`` says how the physics is
+  made identical and checks it); LAMMPS's ns per bead-step over ours from the runs above.
 All single core (numba kernels are serial).
 """
 
@@ -25,8 +29,13 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+if not __package__:  # run as a script: make the validation package importable (lammps_chain)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 REFERENCE_F = 49.372894  # N: validation/solitary_wave/measure.py (scipy DOP853, rtol 1e-12)
+LAMMPS_GOAL = {"2d": 6.0, "3d": 4.0}  # LAMMPS ns / ours ns per bead-step that the issue "DEM at scale" asks for
 
 
 def chain_run(n, mode, **kw):
@@ -56,9 +65,12 @@ def main() -> None:
     print("chain struck at 0.44 m/s, safety = 150 steps per contact")
     print(f"{'beads':>6} {'mode':>4} {'steps':>8} {'wall s':>8} {'ns/bead-step':>13} {'amplitude N':>12} {'rel err':>9}")
     sizes = [2000] + ([10000] if args.full else [])
+    ours = {}  # mode -> the 2000-bead run, which LAMMPS repeats below
     for n in sizes:
         for mode in ("2d", "3d"):
             r, f = chain_run(n, mode, safety=150, probes=None)
+            if n == 2000:
+                ours[mode] = r
             amp = f[n // 2 - 100: n // 2 + 100].mean()
             print(f"{n:>6} {mode:>4} {r.steps:>8} {r.wall_time_s:>8.2f} {1e9 / r.bead_steps_per_s:>13.2f} "
                   f"{amp:>12.6f} {amp / REFERENCE_F - 1:>9.1e}")
@@ -110,6 +122,34 @@ def main() -> None:
         warm = first_call(cache)
     print(f"\nfirst call (3 small runs: verlet 3d, verlet 2d, rk4), fresh process: "
           f"{cold:.2f} s with an empty numba cache, {warm:.2f} s with the cache")
+    beside_lammps(ours)
+
+
+def beside_lammps(ours: dict) -> None:
+    """LAMMPS on the 2000-bead chains of ``ours`` (mode -> DemResult): same model, dt and steps."""
+    from validation.benchmarks.lammps_chain import INSTALL_HINT, LammpsError, find_lammps, run_model
+
+    try:
+        lammps = find_lammps()
+    except LammpsError as e:  # there, but without the GRANULAR package
+        print(f"\nLAMMPS beside this DEM: not compared, {e}")
+        return
+    if lammps is None:
+        print(f"\nLAMMPS beside this DEM: LAMMPS not found, not compared; to compare, {INSTALL_HINT}")
+        return
+    print("\nLAMMPS beside this DEM (same chain, same dt, one core)")
+    print(f"  {lammps.describe()}; 2000-bead chain, LAMMPS's Loop time of the same steps, ours from above")
+    print(f"  {'mode':>4} {'LAMMPS ns':>10} {'ours ns':>8} {'ratio':>6} {'goal':>6}   middle bead peak: "
+          f"{'LAMMPS N':>11} {'ours N':>11} {'rel diff':>8}")
+    for mode, r in ours.items():
+        run = run_model(r.model, dt=r.dt, steps=r.steps, lammps=lammps)
+        mine = 1e9 / r.bead_steps_per_s
+        ratio = run.ns_per_bead_step / mine
+        peak = r.peak_force[run.middle]
+        goal = LAMMPS_GOAL[mode]
+        print(f"  {mode:>4} {run.ns_per_bead_step:>10.2f} {mine:>8.2f} {ratio:>5.2f}x {'>=':>2}{goal:.0f}x "
+              f"({'met' if ratio >= goal else 'not met'})   {run.peak_force:>11.6f} {peak:>11.6f} "
+              f"{run.peak_force / peak - 1:>8.1e}")
 
 
 if __name__ == "__main__":

@@ -25,6 +25,17 @@ pulses recombined by the collision formula, in full or weighted by their
 overlap; ``overlap_probe.py``) are measured against the same reference on the
 paper networks; they are not levels of the ladder unless they beat the seed's
 rule.
+
+The DEM's own cost against LAMMPS: ``python validation/benchmarks/dem_speed.py``
+ends with "LAMMPS beside this DEM" when LAMMPS is installed (``pip install
+'.[lammps]'``, or an ``lmp`` executable with the GRANULAR package on the PATH;
+without it, one line says so).  It runs the same 2000-bead steel chain struck at
+0.44 m/s in LAMMPS, 2d and 3d, at our time step for our number of steps, on one
+core, and prints LAMMPS's ns per bead-step (its own "Loop time"), ours from the same
+run, their ratio and the goal (>= 6x in 2d, >= 4x in 3d), and both peak forces at the
+middle bead, the check that the two integrate the same equations
+(``validation/benchmarks/lammps_chain.py`` gives the LAMMPS styles and why their force
+is ours).
 """
 
 from __future__ import annotations
