@@ -201,8 +201,9 @@ def simulate_many(graphs, *, expected=None, batch_beads: int = DEFAULT_BATCH_BEA
     groups: dict = {}
     for q, run in enumerate(runs):
         law = run.model.law
-        # a damped law's dissipated work is one number per stepper: such a scene runs alone
-        key = (run.model.mode, run.dt, run.integrator, law) if law.damping is None else q
+        # a damped law's dissipated work is one number per stepper, and freeze's tolerances are each
+        # scene's own: such a scene runs alone
+        key = (run.model.mode, run.dt, run.integrator, law) if law.damping is None and run.freeze is None else q
         groups.setdefault(key, []).append(q)
     results: list = [None] * len(runs)
     for members in groups.values():
@@ -266,7 +267,8 @@ def _run_batch(runs: list[_Run], progress) -> list[DemResult]:
     probes = np.concatenate([r.probe_beads + off for r, off in zip(runs, offsets)]).astype(np.int64)
     stepper = Stepper(model, first.dt, integrator=first.integrator,
                       thresholds=np.concatenate([np.broadcast_to(r.thresholds, (r.model.n_beads,)) for r in runs]),
-                      probes=probes, probe_stride=g, probe_capacity=steps // g if g else 0)
+                      probes=probes, probe_stride=g, probe_capacity=steps // g if g else 0,
+                      freeze=first.freeze if len(runs) == 1 else None)
     ending: dict = {}
     for q, r in enumerate(runs):
         ending.setdefault(r.steps, []).append(q)

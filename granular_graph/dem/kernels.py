@@ -887,7 +887,7 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
     nbb = on.shape[0]
     first = blk.first
     for step in range(n_steps):
-        t = t0 + (step + 1) * dt
+        t = (step0 + step + 1) * dt  # from the global step: the same time however the run is split
         if par:
             w = _kick_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, on, threads)
         else:
@@ -966,7 +966,7 @@ def run(method, n_steps, dt, t0, step0, beads, law, contacts, walls, channels, t
     kx = np.empty_like(pos)
     kv = np.empty_like(vel)
     for step in range(n_steps):
-        t = t0 + (step + 1) * dt
+        t = (step0 + step + 1) * dt  # from the global step: the same time however the run is split
         # Classical RK4 on (x, v): four force evaluations, weights 1, 2, 2, 1.
         for i in range(n):
             for a in range(dim):

@@ -222,6 +222,7 @@ def simulate(
     on_estimate=None,
     law: ContactLaw = HERTZ,
     damping=None,
+    freeze: float | None = None,
 ) -> DemResult:
     """Simulate the scene ``G`` with the DEM.
 
@@ -273,6 +274,15 @@ def simulate(
         integrator's accuracy.  A pulse damped out before an exit leaves that
         exit's amplitude NaN (null, with a ``reason``, in the tables).
 
+    freeze : float, optional
+        Put beads behind the front back to sleep (velocity Verlet; off by default): a
+        bead whose leading pulse is recorded, whose overlaps stay below ``freeze`` times the
+        pulse's peak overlap and whose speed would not move it by as much over the whole run,
+        for three pulse durations, is held where it is until a contact closes on it
+        (:class:`~granular_graph.dem.stepper.Stepper`'s ``freeze``; ``settings["frozen"]``
+        counts the beads it froze).  Its error on the leading pulses and the trains is
+        measured in docs/validation.md ("DEM performance").
+
     Examples
     --------
     >>> from granular_graph.topologies import chain
@@ -286,26 +296,28 @@ def simulate(
                                wall=wall, sensor=sensor, extension_beads=extension_beads,
                                corner_backing=corner_backing, probes=probes, probe_stride=probe_stride,
                                energy_samples=energy_samples, safety=safety, threshold=threshold,
-                               max_bead_steps=max_bead_steps, on_estimate=on_estimate, law=law, damping=damping)
+                               max_bead_steps=max_bead_steps, on_estimate=on_estimate, law=law, damping=damping,
+                               freeze=freeze)
     run = _plan(G, options, expected)
     if on_estimate is not None:
         on_estimate(run.estimate)
     stepper = Stepper(run.model, run.dt, integrator=run.integrator, thresholds=run.thresholds,
                       probes=run.probe_beads, probe_stride=run.probe_stride,
                       probe_capacity=run.steps // run.probe_stride if len(run.probe_beads) else 0,
-                      energy_stride=run.energy_stride, energy_capacity=run.steps // run.energy_stride + 1)
+                      energy_stride=run.energy_stride, energy_capacity=run.steps // run.energy_stride + 1,
+                      freeze=run.freeze)
     wall_time = _advance(stepper, run.steps, progress)
     peak, tpeak = stepper.leading_peaks()
     probe_t, probe_force = stepper.probe_history()
     energy_t, energy_ = stepper.energy_history()
     return run.result(peak_force=peak, peak_time=tpeak, probe_t=probe_t, probe_force=probe_force, energy_t=energy_t,
                       energy=energy_, final_pos=stepper.pos, final_vel=_widen(stepper.vel), wall_time_s=wall_time,
-                      dissipated=stepper.dissipated)
+                      dissipated=stepper.dissipated, settings={"frozen": stepper.frozen})
 
 
 def _checked_options(*, mode, integrator, dt, t_end, striker_velocity, amplitude, source, exit, wall, sensor,
                      extension_beads, corner_backing, probes, probe_stride, energy_samples, safety, threshold,
-                     max_bead_steps, on_estimate, law, damping) -> dict:
+                     max_bead_steps, on_estimate, law, damping, freeze=None) -> dict:
     """The run options of :func:`simulate` checked (module docstring) and ``damping`` folded into
     ``law``: what :func:`_plan` takes, the same for every scene of a call."""
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
@@ -320,7 +332,12 @@ def _checked_options(*, mode, integrator, dt, t_end, striker_velocity, amplitude
     if law.name == "hooke" and t_end is None:
         raise DemOptionError("a run with the hooke law needs t_end (s): the DEM's end-time estimate follows "
                              "Hertz solitary waves, which a linear chain does not carry")
-    return {"mode": mode, "integrator": integrator, "dt": dt, "t_end": t_end, "striker_velocity": striker_velocity,
+    if freeze is not None:
+        if isinstance(freeze, bool) or not isinstance(freeze, (int, float)) or not 0 < freeze < 1:
+            raise DemOptionError(f"freeze must be a relative tolerance in (0, 1), e.g. 1e-6, got {freeze!r}")
+        if integrator != "verlet":
+            raise DemOptionError("freeze needs integrator='verlet' (rk4 keeps every bead awake)")
+    return {"freeze": freeze, "mode": mode, "integrator": integrator, "dt": dt, "t_end": t_end, "striker_velocity": striker_velocity,
             "amplitude": amplitude, "source": source, "exit": exit, "wall": wall, "sensor": sensor,
             "extension_beads": extension_beads, "corner_backing": corner_backing, "probes": probes,
             "probe_stride": probe_stride, "energy_samples": energy_samples, "safety": safety,
@@ -343,6 +360,7 @@ class _Run:
     probe_stride: int
     energy_stride: int
     settings: dict
+    freeze: tuple | None = None
 
     def result(self, *, peak_force, peak_time, probe_t, probe_force, energy_t, energy, final_pos, final_vel,
                wall_time_s, dissipated, settings=None) -> DemResult:
@@ -429,12 +447,25 @@ def _plan(G: nx.DiGraph, options: dict, expected=None) -> _Run:
             f"{math.ceil(steps * len(probe_idx) * 8 / MAX_RECORD_BYTES)} or record fewer probes"
         )
     energy_stride = max(1, steps // max(1, options["energy_samples"]))
+    quiet = None
+    if options.get("freeze") is not None:
+        # Tolerances from the pulse's own overlap: that of the stiffest contact at the largest expected
+        # amplitude.  A frozen bead keeps its overlaps within freeze x that overlap, and its speed is
+        # below the speed that would move it by as much over the whole run: whatever it meets later,
+        # it meets it displaced by less than that.
+        f_top = float(max(est["ceiling"]))
+        k_top = float(np.max(model.contact_k)) if len(model.contact_k) else float(np.max(model.channel_k))
+        overlap = f_top / law.kn if law.name == "hooke" else (f_top / k_top) ** (1.0 / law.exponent)
+        tau = max(pulse_duration(bead_of[i], est["typical"][i]) for i in model.node_bead.values())
+        tol = options["freeze"] * overlap
+        quiet = (tol / (steps * dt), tol, 3.0 * tau)
     return _Run(graph=G, model=model, integrator=integrator, dt=dt, steps=steps, estimate=estimate,
                 thresholds=threshold * detect, probe_beads=probe_idx, probe_stride=probe_stride,
-                energy_stride=energy_stride,
+                energy_stride=energy_stride, freeze=quiet,
                 settings={**model.settings, "law": law, "excitation": excitation, "safety": safety,
                           "threshold": threshold, "contact_time": tc, "probe_stride": probe_stride,
-                          "energy_stride": energy_stride, "estimate": "own" if expected is None else "expected"})
+                          "energy_stride": energy_stride, "estimate": "own" if expected is None else "expected",
+                          "freeze": options.get("freeze")})
 
 
 def _peak_velocity(beads, ceiling) -> float:

@@ -1,0 +1,121 @@
+"""The DEM at scale: blocks of sleeping beads, coloured contacts on threads, quiet beads frozen.
+
+References: the elastic golden results (tests/data/elastic_golden.npz) pin the serial arithmetic bit
+for bit; here the threaded, coloured path is compared with the serial one, and the freeze option
+with the full run, on the quantities a user reads (leading peaks, probe traces).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+
+from granular_graph.dem import Stepper, build_model, kernels, simulate
+from granular_graph.dem import stepper as stepper_module
+from granular_graph.topologies import chain, paper_network
+
+
+def test_no_two_contacts_of_a_colour_share_a_bead():
+    rng = np.random.default_rng(3)
+    n = 400
+    ci = rng.integers(0, n, 3000)
+    cj = (ci + rng.integers(1, 5, 3000)) % n
+    colour = kernels.contact_colours(n, ci.astype(np.int64), cj.astype(np.int64))
+    for k in np.unique(colour):
+        beads = np.concatenate([ci[colour == k], cj[colour == k]])
+        assert len(np.unique(beads)) == len(beads), k
+    degree = np.bincount(np.concatenate([ci, cj]), minlength=n).max()
+    assert colour.max() < 2 * degree - 1  # greedy bound
+
+
+def test_a_chain_takes_two_colours():
+    m = build_model(chain(50), mode="2d")
+    assert set(kernels.contact_colours(m.n_beads, m.contact_i, m.contact_j)) == {0, 1}
+
+
+def _run(G, threads, coloured, mode="2d"):
+    numba.set_num_threads(threads)
+    try:
+        return simulate(G, mode=mode, probes="exits")
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+
+@pytest.mark.parametrize("mode", ["2d", "3d"])
+def test_coloured_contacts_on_threads_give_the_serial_result_whatever_the_thread_count(monkeypatch, mode):
+    G = paper_network(2, branch_beads=6)
+    plain = _run(G, 1, False, mode)
+    monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 1)  # colour this small scene, run it threaded
+    one = _run(G, 1, True, mode)
+    two = _run(G, min(2, numba.config.NUMBA_NUM_THREADS), True, mode)
+    for key in ("peak_force", "peak_time", "probe_force", "final_pos", "final_vel"):
+        assert np.array_equal(getattr(one, key), getattr(two, key), equal_nan=True), key
+    # colour order sums a junction bead's forces in another order than index order: round-off only
+    ok = np.isfinite(plain.peak_force)
+    assert np.array_equal(ok, np.isfinite(one.peak_force))
+    assert np.max(np.abs(one.peak_force[ok] / plain.peak_force[ok] - 1)) < 1e-12
+    assert np.max(np.abs(one.energy / plain.energy - 1)) < 1e-12
+
+
+def test_a_stepper_says_when_it_runs_on_threads(monkeypatch):
+    m = build_model(chain(30), mode="2d")
+    assert Stepper(m, 1e-8).threads == 1
+    monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 10)
+    assert Stepper(m, 1e-8).threads == numba.get_num_threads()
+    assert Stepper(m, 1e-8, integrator="rk4").threads == 1
+
+
+def test_overlaps_come_back_in_the_model_contact_order_when_coloured(monkeypatch):
+    m = build_model(chain(40), mode="2d")
+    plain = Stepper(m, 2e-8).step(3000)
+    monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 10)
+    coloured = Stepper(m, 2e-8).step(3000)
+    assert np.max(np.abs(coloured.overlaps() - plain.overlaps())) <= 1e-12 * np.max(plain.overlaps())
+
+
+def test_beads_far_from_the_pulse_stay_asleep_and_cost_no_block():
+    m = build_model(chain(2000), mode="2d")
+    st = Stepper(m, 2e-8).step(2000)
+    on = st.blocks.bead_on
+    # the striker and the first ~tens of beads are awake; most blocks are off
+    assert on.sum() < 0.1 * len(on)
+    assert np.all(st.beads.disp[st.beads.awake == 0] == 0.0)
+
+
+def test_frozen_beads_leave_the_leading_pulse_of_a_chain_unchanged():
+    G = chain(400)
+    full = simulate(G, mode="2d", probes="all")
+    quick = simulate(G, mode="2d", probes="all", freeze=1e-6)
+    assert quick.settings["frozen"] > 100  # behind the front the chain falls quiet
+    f, g = full.chain_peaks("source", "exit")[0], quick.chain_peaks("source", "exit")[0]
+    assert np.max(np.abs(g / f - 1)) < 1e-6
+    assert np.max(np.abs(quick.probe_force - full.probe_force)) < 1e-6 * np.max(full.probe_force)
+
+
+def test_a_frozen_bead_wakes_when_a_reflected_pulse_reaches_it():
+    # a sensor wall at the exit reflects the pulse back through the beads frozen behind the front:
+    # they wake and carry it, as in the full run
+    G = chain(60)
+    first = simulate(G, mode="2d", exit="sensor", probes=None)
+    arrival = first.peak_time[first.model.node_bead["exit"]]
+    kw = dict(mode="2d", exit="sensor", probes="all", t_end=2.6 * arrival)
+    full = simulate(G, **kw)
+    quick = simulate(G, freeze=1e-6, **kw)
+    assert quick.settings["frozen"] > 10
+    col = int(np.flatnonzero(full.probe_beads == full.model.node_bead["source"])[0])
+    late = full.probe_t > 2.1 * arrival
+    assert np.max(full.probe_force[late, col]) > 1.0  # the reflection came back to the source
+    assert np.max(np.abs(quick.probe_force - full.probe_force)) < 1e-6 * np.max(full.probe_force)
+
+
+def test_freeze_refuses_bad_tolerances_and_rk4():
+    from granular_graph.errors import DemOptionError, GranularGraphError
+
+    for bad in (0.0, 1.0, -1e-6, True, "1e-6"):
+        with pytest.raises(DemOptionError, match="freeze must be"):
+            simulate(chain(10), mode="2d", freeze=bad)
+    with pytest.raises(DemOptionError, match="verlet"):
+        simulate(chain(10), mode="2d", freeze=1e-6, integrator="rk4")
+    with pytest.raises(GranularGraphError, match="positive"):
+        Stepper(build_model(chain(10), mode="2d"), 1e-8, freeze=(0.0, 1e-9, 1e-6))
