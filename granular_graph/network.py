@@ -437,22 +437,59 @@ def _check_bends(L: Layout, n, kind, angles: dict) -> None:
             raise bend_error(kind, n, edge, angle)
 
 
-def _check_clearance(L: Layout, n) -> None:
-    x0, y0 = L.pos[n]
-    rn = L.node_bead[n].radius
-    first = []  # (chain, far node, centre of the bead next to n, its radius) for every chain at n
-    for e in [(p, n) for p in L.pred[n]] + [(n, s) for s in L.succ[n]]:
-        other = e[0] if e[1] == n else e[1]
-        r = L.edge_bead[e].radius if L.n_beads[e] > 0 else L.node_bead[other].radius
-        dx, dy = L.vector(n, other)
-        scale = (rn + r) / math.hypot(dx, dy)
-        first.append((e, other, x0 + dx * scale, y0 + dy * scale, r))
-    for i in range(len(first)):
-        for j in range(i + 1, len(first)):
-            ea, oa, xa, ya, ra = first[i]
-            eb, ob, xb, yb, rb = first[j]
-            if math.hypot(xb - xa, yb - ya) < (ra + rb) * (1.0 - CLEARANCE_RTOL):
-                raise clearance_error(n, ea, eb, math.degrees(L.turn((n, oa), (n, ob))))
+_DENSE_DEGREE = 32
+"""Junctions of more chains than this search their first beads' clashes with a k-d tree, not all pairs."""
+
+
+def _first_clearance_clash(L: Layout):
+    """``(position in L.order, ClearanceError)`` of the first junction whose chains' first beads overlap
+    (its first such pair of chains, in the order pred then succ), or None; all junctions at once.
+
+    The chains at a junction are taken in the order ``pred`` then ``succ``; bead ``i`` next to ``n`` on a
+    chain sits ``R_n + r`` from ``n``'s centre towards the far node (``r``: the chain's bead, or the far
+    junction bead of an empty chain).  Pairs are checked per junction: all of them where a junction has
+    few chains, a k-d tree of its first beads where it has many, so no step is quadratic in the scene.
+    """
+    at = {n: q for q, n in enumerate(L.order)}
+    ends = [(q, e, other) for q, n in enumerate(L.order)
+            for e, other in [((p, n), p) for p in L.pred[n]] + [((n, s), s) for s in L.succ[n]]]
+    if not ends:
+        return None
+    q = np.array([t[0] for t in ends], dtype=np.int64)
+    o = np.array([at[t[2]] for t in ends], dtype=np.int64)
+    node_xy = np.array([L.pos[n] for n in L.order], dtype=float).reshape(-1, 2)
+    node_r = np.array([L.node_bead[n].radius for n in L.order])
+    r = np.array([L.edge_bead[e].radius if L.n_beads[e] > 0 else L.node_bead[other].radius
+                  for _, e, other in ends])
+    d = node_xy[o] - node_xy[q]
+    first = node_xy[q] + d * ((node_r[q] + r) / np.hypot(d[:, 0], d[:, 1]))[:, None]
+    degree = np.bincount(q, minlength=len(L.order))
+    start = np.cumsum(degree) - degree
+    pairs = []
+    for k in np.unique(degree[degree >= 2]).tolist():
+        nodes = np.nonzero(degree == k)[0]
+        if k <= _DENSE_DEGREE:
+            i, j = np.triu_indices(k, 1)
+            pairs.append(np.stack([(start[nodes, None] + i).ravel(), (start[nodes, None] + j).ravel()], axis=1))
+        else:
+            from scipy.spatial import cKDTree
+
+            for m in nodes.tolist():
+                sl = slice(start[m], start[m] + k)
+                near = cKDTree(first[sl]).query_pairs(2.0 * r[sl].max(), output_type="ndarray")
+                pairs.append(start[m] + near.astype(np.int64).reshape(-1, 2))
+    if not pairs:
+        return None
+    pairs = np.concatenate(pairs)
+    a, b = pairs[:, 0], pairs[:, 1]
+    gap = first[b] - first[a]
+    bad = np.nonzero(np.hypot(gap[:, 0], gap[:, 1]) < (r[a] + r[b]) * (1.0 - CLEARANCE_RTOL))[0]
+    if not len(bad):
+        return None
+    c = bad[np.lexsort((b[bad], a[bad]))[0]]  # the first pair in order: a junction's, then its chains'
+    (qa, ea, oa), (_, eb, ob) = ends[a[c]], ends[b[c]]
+    n = L.order[qa]
+    return qa, clearance_error(n, ea, eb, math.degrees(L.turn((n, oa), (n, ob))))
 
 
 def validate(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> nx.DiGraph:
@@ -681,10 +718,12 @@ def validated_layout(G: nx.DiGraph, *, length_rtol: float = 1e-6) -> Layout:
     for e in L.n_beads:
         _check_closure(L, *e, length_rtol)
     angles = {}
-    for n in L.order:
+    clash = _first_clearance_clash(L)  # raised in node order, after the bends of the nodes before it
+    for q, n in enumerate(L.order):
         angles[n] = L.junction_angles(n)
         _check_bends(L, n, L.kind[n], angles[n])
-        _check_clearance(L, n)
+        if clash is not None and clash[0] == q:
+            raise clash[1]
     _check_no_overlaps(L)
     L.topo = topo
     L.angles = angles

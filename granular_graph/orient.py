@@ -102,9 +102,12 @@ def orient(U: nx.Graph, sources, *, bead: Bead | None = None, name: str | None =
         return dx / length, dy / length, length
 
     cost = {}
+    speed = {}  # one wave speed a bead kind, not one a chain
     for u, v, d in U.edges(data=True):
         b = d.get("bead", default)
-        cost[u, v] = cost[v, u] = unit(u, v)[2] / wave_speed(b, 1.0)
+        if b not in speed:
+            speed[b] = wave_speed(b, 1.0)
+        cost[u, v] = cost[v, u] = unit(u, v)[2] / speed[b]
     # States are directed chains (u, v): a pulse travelling from u to v, reaching v at time t.
     best: dict = {}
     heap = [(cost[s, next(iter(U[s]))], s, next(iter(U[s]))) for s in srcs]

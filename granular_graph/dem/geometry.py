@@ -37,6 +37,8 @@ Walls (immovable bodies of infinite radius, material ``wall``)
 from __future__ import annotations
 
 import math
+import operator
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -146,7 +148,7 @@ class DemModel:
     contact_r : ndarray, shape (m,)
         R_i + R_j, the centre distance below which the pair overlaps.
     contact_sep : ndarray, shape (m, 3)
-        Reference separation pos[j] - pos[i].
+        Reference separation pos[j] - pos[i] (a property: made on access, not stored).
     contact_touch : ndarray of bool, shape (m,)
         Pairs that touch at rest (up to round-off in their positions).
     wall_bead : ndarray of int64, shape (w,)
@@ -157,23 +159,26 @@ class DemModel:
     wall_overlap : ndarray, shape (w,)
         Reference overlap (0: walls touch their beads); delta = overlap - normal . u.
         These are the single walls: corner backings and sensors.
-    channel_lateral, channel_k : ndarray, shapes (n, 3) and (n,)
+    lateral, channel_k : ndarray, shapes (n, 2) and (n,)
         Every bead's channel: the in-plane unit vector across its axis and the
-        bead-wall stiffness.  In 3d its two walls have normals (+-l + z) / sqrt 2
+        bead-wall stiffness (``channel_lateral``: the same vectors as (n, 3), z = 0, made on access).  In 3d its two walls have normals (+-l + z) / sqrt 2
         (the seed's v-channel), in 2d +-l; both touch the bead at rest.
     contact_g, wall_g, channel_g : ndarray, shapes (m,), (w,), (n,)
         The damping constant of every contact, wall and channel
         (:meth:`~granular_graph.contact.Damping.contact_coefficient` of its
         reduced mass and radius; a wall has infinite mass and radius); 0 when elastic.
-    beads : tuple of Bead
-        Per bead, its material and size.
-    labels : tuple
-        Per bead: ``("node", id)``, ``("chain", (u, v), k)``, ``("striker", source)``,
-        ``("ghost", source, k)`` or ``("extension", exit, k)``.
+    beads : BeadKinds
+        Per bead, its :class:`~granular_graph.materials.Bead` (a sequence: the scene's
+        distinct beads, ``beads.kinds``, and per bead its kind, ``beads.index``).
+    labels : BeadLabels
+        Per bead (a sequence, each label made on access): ``("node", id)``, ``("chain", (u, v), k)``,
+        ``("striker", source)``, ``("ghost", source, k)`` or ``("extension", exit, k)``.
+        Junction beads come first, in node order, then every chain's beads, then the beads the DEM adds.
     node_bead : dict
         Node id -> bead index.
-    chain_beads : dict
-        ``(u, v)`` -> int64 array of its beads' indices, in order from u.
+    chain_beads : ChainBeads
+        ``(u, v)`` -> int64 array of its beads' indices, in order from u (a mapping; a
+        chain's beads are contiguous).
     law : ContactLaw
         The contact law (default the elastic Hertz law).
     """
@@ -188,27 +193,36 @@ class DemModel:
     contact_j: np.ndarray
     contact_k: np.ndarray
     contact_r: np.ndarray
-    contact_sep: np.ndarray
     contact_touch: np.ndarray
     wall_bead: np.ndarray
     wall_normal: np.ndarray
     wall_k: np.ndarray
     wall_overlap: np.ndarray
-    channel_lateral: np.ndarray
+    lateral: np.ndarray
     channel_k: np.ndarray
     contact_g: np.ndarray
     wall_g: np.ndarray
     channel_g: np.ndarray
-    labels: tuple
-    beads: tuple
+    labels: BeadLabels
+    beads: BeadKinds
     node_bead: dict
-    chain_beads: dict
+    chain_beads: ChainBeads
     settings: dict = field(default_factory=dict)
     law: ContactLaw = HERTZ
 
     @property
     def n_beads(self) -> int:
         return len(self.mass)
+
+    @property
+    def contact_sep(self) -> np.ndarray:
+        """Reference separation ``pos[contact_j] - pos[contact_i]``, shape (m, 3) (made on access)."""
+        return self.pos[self.contact_j] - self.pos[self.contact_i]
+
+    @property
+    def channel_lateral(self) -> np.ndarray:
+        """:attr:`lateral` as (n, 3) vectors, z = 0 (made on access)."""
+        return np.column_stack([self.lateral, np.zeros(len(self.lateral))])
 
     def describe(self, i: int) -> str:
         """A bead's label in words, for messages."""
@@ -220,13 +234,13 @@ class DemModel:
         ``disp`` / ``vel``: copy them before integrating (:class:`~granular_graph.dem.stepper.Stepper` does)."""
         dim = 3 if self.mode == "3d" else 2  # 2d: beads never leave the plane
         cols = lambda a: np.ascontiguousarray(a[:, :dim])  # noqa: E731
-        sep = self.contact_sep
+        sep = self.pos[self.contact_j, :dim] - self.pos[self.contact_i, :dim]  # z = 0: the same |sep|^2
         c0 = self.contact_r**2 - np.einsum("ij,ij->i", sep, sep)
         c0[self.contact_touch] = 0.0  # touching pairs: exactly no overlap at rest
-        contacts = Contacts(self.contact_i, self.contact_j, self.contact_k, self.contact_r, cols(sep), c0,
+        contacts = Contacts(self.contact_i, self.contact_j, self.contact_k, self.contact_r, sep, c0,
                             self.contact_g)
         walls = Walls(self.wall_bead, cols(self.wall_normal), self.wall_k, self.wall_overlap, self.wall_g)
-        channels = Channels(np.ascontiguousarray(self.channel_lateral[:, :2]), self.channel_k, self.channel_g)
+        channels = Channels(np.ascontiguousarray(self.lateral), self.channel_k, self.channel_g)
         return cols(self.disp), cols(self.vel), law_bundle(self.law), contacts, walls, channels
 
 
@@ -235,19 +249,182 @@ def _unit(x, y):
     return x / n, y / n
 
 
+class BeadLabels(Sequence):
+    """Per bead, its label (:attr:`DemModel.labels`), made on demand from a few numbers per chain.
+
+    Beads are numbered junction beads first (in node order), then the beads of every chain (in edge
+    order, each chain's beads contiguous from ``u`` on), then the beads the DEM adds (strikers,
+    ghosts, extensions), whose labels are kept as they are.  A tuple of 10^6 labels would take
+    ~80 bytes a bead; this takes ~16 bytes a chain.
+    """
+
+    __slots__ = ("_nodes", "_chains", "_start", "_extra")
+
+    def __init__(self, nodes, chains, start, extra):
+        self._nodes = nodes  # node ids, in bead order
+        self._chains = chains  # (u, v) of every chain, in bead order
+        self._start = start  # int64 (len(chains) + 1,): each chain's first bead, then the first added bead
+        self._extra = extra  # labels of the added beads
+
+    def __len__(self) -> int:
+        return int(self._start[-1]) + len(self._extra)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return tuple(self[k] for k in range(*i.indices(len(self))))
+        i = operator.index(i)
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(f"bead {i} out of range for {n} beads")
+        if i < len(self._nodes):
+            return ("node", self._nodes[i])
+        if i >= self._start[-1]:
+            return self._extra[i - int(self._start[-1])]
+        c = int(np.searchsorted(self._start, i, side="right")) - 1
+        return ("chain", self._chains[c], i - int(self._start[c]))
+
+    def __iter__(self):
+        for n in self._nodes:
+            yield ("node", n)
+        for c, e in enumerate(self._chains):
+            for k in range(int(self._start[c + 1] - self._start[c])):
+                yield ("chain", e, k)
+        yield from self._extra
+
+    def __eq__(self, other):
+        return isinstance(other, (BeadLabels, tuple, list)) and len(self) == len(other) and all(
+            a == b for a, b in zip(self, other))
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return f"BeadLabels({len(self)} beads: {len(self._nodes)} junction, {len(self._chains)} chains, " \
+               f"{len(self._extra)} added)"
+
+    def added(self):
+        """``(bead index, label)`` of the beads the DEM adds (strikers, ghosts, extensions), in order."""
+        first = int(self._start[-1])
+        return ((first + k, lab) for k, lab in enumerate(self._extra))
+
+
+class ChainBeads(Mapping):
+    """``(u, v)`` -> int64 array of the chain's bead indices, in order from ``u`` (:attr:`DemModel.chain_beads`);
+    each chain's beads are contiguous, so the arrays are made on access from two numbers a chain."""
+
+    __slots__ = ("_at", "_start")
+
+    def __init__(self, chains, start):
+        self._at = {e: c for c, e in enumerate(chains)}
+        self._start = start
+
+    def __getitem__(self, e) -> np.ndarray:
+        c = self._at[e]
+        return np.arange(self._start[c], self._start[c + 1], dtype=np.int64)
+
+    def __iter__(self):
+        return iter(self._at)
+
+    def __len__(self) -> int:
+        return len(self._at)
+
+    def __contains__(self, e) -> bool:
+        return e in self._at
+
+    @property
+    def start(self) -> np.ndarray:
+        """int64 (chains + 1,): every chain's first bead, in the order of iteration, then the end of the last."""
+        return self._start
+
+    def __repr__(self) -> str:
+        return f"ChainBeads({len(self)} chains)"
+
+
+class BeadKinds(Sequence):
+    """Per bead, its :class:`~granular_graph.materials.Bead` (:attr:`DemModel.beads`): the scene's few bead
+    kinds and one small integer a bead."""
+
+    __slots__ = ("kinds", "index")
+
+    def __init__(self, kinds: tuple, index: np.ndarray):
+        self.kinds = kinds  # the distinct beads
+        self.index = index  # per bead, its kind in ``kinds``
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return tuple(self.kinds[k] for k in self.index[i])
+        return self.kinds[self.index[i]]
+
+    def __iter__(self):
+        kinds = self.kinds
+        return (kinds[k] for k in self.index.tolist())
+
+    def __eq__(self, other):
+        return isinstance(other, (BeadKinds, tuple, list)) and len(self) == len(other) and all(
+            a == b for a, b in zip(self, other))
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return f"BeadKinds({len(self)} beads of {len(self.kinds)} kinds)"
+
+    def table(self, f) -> np.ndarray:
+        """``f(bead)`` of every bead, evaluated once a kind (float64, shape (n,))."""
+        return np.array([f(b) for b in self.kinds], dtype=float).reshape(-1)[self.index]
+
+
 class _Beads:
-    """Growable bead table."""
+    """The bead table, grown in blocks: junction beads, chain beads (arrays), the beads the DEM adds."""
 
     def __init__(self):
-        self.pos, self.vel, self.bead, self.label, self.axis = [], [], [], [], []
+        self.blocks = []  # (pos (k, 2), vel (k, 2), kind (k,), axis (k, 2))
+        self.n = 0
+        self.kinds: dict = {}  # Bead -> its index
+        self.rows = []  # beads added one at a time, flushed into a block
+        self.added = []  # labels of the beads the DEM adds
+
+    def kind(self, bead: Bead) -> int:
+        return self.kinds.setdefault(bead, len(self.kinds))
+
+    def add_block(self, pos, kind, axis):
+        self._flush()
+        k = len(pos)
+        self.blocks.append((pos, np.zeros((k, 2)), kind, axis))
+        self.n += k
+        return self.n - k
 
     def add(self, xy, bead: Bead, label, axis, vel=(0.0, 0.0)):
-        self.pos.append((xy[0], xy[1], 0.0))
-        self.vel.append((vel[0], vel[1], 0.0))
-        self.bead.append(bead)
-        self.label.append(label)
-        self.axis.append(axis)  # the channel direction that holds the bead (unit, in-plane)
-        return len(self.pos) - 1
+        self.rows.append(((xy[0], xy[1]), (vel[0], vel[1]), self.kind(bead), axis))
+        if label[0] not in ("node", "chain"):
+            self.added.append(label)
+        self.n += 1
+        return self.n - 1
+
+    def _flush(self):
+        if self.rows:
+            pos, vel, kind, axis = zip(*self.rows)
+            self.blocks.append((np.array(pos, dtype=float), np.array(vel, dtype=float), np.array(kind),
+                                np.array(axis, dtype=float)))
+            self.rows = []
+
+    def arrays(self):
+        """``pos`` and ``vel`` (n, 3; z = 0), the bead kinds (tuple), per bead its kind, and channel axis (n, 2)."""
+        self._flush()
+        cat = lambda j, shape: (np.concatenate([b[j] for b in self.blocks]) if self.blocks  # noqa: E731
+                                else np.zeros(shape))
+        n = self.n
+        pos, vel = np.zeros((n, 3)), np.zeros((n, 3))  # calloc: z = 0 and beads at rest cost no pages
+        pos[:, :2] = cat(0, (0, 2))
+        v = cat(1, (0, 2))
+        moving = np.nonzero(np.any((v != 0.0) | np.signbit(v), axis=1))[0]  # -0.0 kept as it was
+        vel[moving, :2] = v[moving]
+        kinds = tuple(self.kinds)
+        kind = cat(2, (0,)).astype(np.uint8 if len(kinds) <= 256 else np.int32)
+        return pos, vel, kinds, kind, cat(3, (0, 2))
 
 
 def _solitary_profile(bead: Bead, amplitude: float):
@@ -259,6 +436,44 @@ def _solitary_profile(bead: Bead, amplitude: float):
     overlaps, velocities, f_ref = discrete_wave_profile(bead)
     s = amplitude / f_ref
     return overlaps * s**HERTZ.strain_exponent, velocities * s**HERTZ.velocity_exponent
+
+
+def _chain_block(B: _Beads, L, chains) -> np.ndarray:
+    """Add the beads of every chain (:meth:`~granular_graph.network.Layout.chain_beads`, the same
+    arithmetic on arrays) to ``B``, in the order of ``chains``; returns each chain's first bead."""
+    count = np.array([L.n_beads[e] for e in chains], dtype=np.int64)
+    per = np.empty((len(chains), 8))  # x0, y0, dx, dy, length, R_u, D, axis index
+    kinds, axes = [], []
+    for c, (u, v) in enumerate(chains):
+        dx, dy = L.vector(u, v)
+        x0, y0 = L.pos[u]
+        per[c, :7] = x0, y0, dx, dy, math.hypot(dx, dy), L.node_bead[u].radius, L.edge_bead[u, v].diameter
+        kinds.append(B.kind(L.edge_bead[u, v]))
+        axes.append(_unit(dx, dy))
+    edge = np.repeat(np.arange(len(chains)), count)
+    offset = np.cumsum(count) - count
+    k = np.arange(int(count.sum()), dtype=np.int64) - offset[edge]
+    x0, y0, dx, dy, length, ru, d = (per[edge, q] for q in range(7))
+    frac = (ru + (k + 0.5) * d) / length  # bead k sits R_u + (k + 1/2) D from u's centre
+    pos = np.stack([x0 + frac * dx, y0 + frac * dy], axis=1)
+    axis = np.array(axes, dtype=float).reshape(-1, 2)[edge]
+    start = B.add_block(pos, np.array(kinds, dtype=np.int64)[edge], axis)
+    return start + offset
+
+
+def _chain_pairs(L, chains, node_bead, chain_start) -> np.ndarray:
+    """Neighbour pairs along every chain: ``u``'s bead, the chain's beads, ``v``'s bead, as (m, 2) int64."""
+    start, stop = chain_start[:-1], chain_start[1:]
+    count = stop - start
+    u = np.array([node_bead[e[0]] for e in chains], dtype=np.int64)
+    v = np.array([node_bead[e[1]] for e in chains], dtype=np.int64)
+    # chain c holds count + 1 pairs: (u, first), (first, first + 1), ..., (last, v); (u, v) when it is empty
+    per = count + 1
+    c = np.repeat(np.arange(len(chains)), per)
+    q = np.arange(int(per.sum()), dtype=np.int64) - np.repeat(np.cumsum(per) - per, per)
+    a = np.where(q == 0, u[c], start[c] + q - 1)
+    b = np.where(q == count[c], v[c], start[c] + q)
+    return np.stack([a, b], axis=1)
 
 
 def build_model(
@@ -341,8 +556,9 @@ def build_model(
                          inclusive=(True, False), error=DemOptionError)
     L = validated_layout(G)
     B = _Beads()
-    node_bead, chain_beads = {}, {}
-    for n in L.order:
+    node_bead = {}
+    node_xy, node_kind, node_axis = [], [], []
+    for q, n in enumerate(L.order):
         ins = [L.vector(p, n) for p in L.pred[n]]
         outs = [L.vector(n, s) for s in L.succ[n]]
         kind = NODE_KINDS[L.kind[n]]
@@ -353,11 +569,15 @@ def build_model(
             axis = _unit(*outs[0])
         else:  # along its one incoming chain (a fan-out, an exit)
             axis = _unit(*ins[0])
-        node_bead[n] = B.add(L.pos[n], L.node_bead[n], ("node", n), axis)
-    for e in L.n_beads:
-        axis = _unit(*L.vector(*e))
-        idx = [B.add(xy, L.edge_bead[e], ("chain", e, k), axis) for k, xy in enumerate(L.chain_beads(*e))]
-        chain_beads[e] = np.array(idx, dtype=np.int64)
+        node_bead[n] = q
+        node_xy.append(L.pos[n])
+        node_kind.append(B.kind(L.node_bead[n]))
+        node_axis.append(axis)
+    B.add_block(np.array(node_xy, dtype=float).reshape(-1, 2), np.array(node_kind, dtype=np.int64),
+                np.array(node_axis, dtype=float).reshape(-1, 2))
+    chains = list(L.n_beads)
+    first = _chain_block(B, L, chains)
+    chain_start = np.append(first, B.n).astype(np.int64)
     backing = []  # (bead index, unit normal into the bead) of corner backings and sensor walls
     for n in L.order:
         if NODE_KINDS[L.kind[n]].bent and corner_backing:
@@ -365,11 +585,9 @@ def build_model(
             to = _unit(*L.vector(n, L.succ[n][0]))
             out = _unit(ti[0] - to[0], ti[1] - to[1])  # where the bend pushes its bead
             backing.append((node_bead[n], (-out[0], -out[1]), wall))
-    topo_pairs = []
+    topo_pairs = [_chain_pairs(L, chains, node_bead, chain_start)]  # neighbours along every chain
+    extra_pairs = []  # and the contacts of the beads added below
     compress = []  # (ghost bead, displacement) applied after the zero-overlap check
-    for e, idx in chain_beads.items():
-        seq = [node_bead[e[0]], *idx.tolist(), node_bead[e[1]]]
-        topo_pairs.extend(zip(seq[:-1], seq[1:]))
     # Sources: a striker bead, or ghost beads holding an injected wave, upstream of the source bead.
     for s in (n for n in L.order if L.kind[n] == "source"):
         (child,) = L.succ[s]
@@ -389,7 +607,7 @@ def build_model(
             back = r_s + bead.radius + v * exc.time
             xy = (L.pos[s][0] - t[0] * back, L.pos[s][1] - t[1] * back)
             k = B.add(xy, bead, ("striker", s), t, vel=(v * t[0], v * t[1]))
-            topo_pairs.append((k, sb))
+            extra_pairs.append((k, sb))
         else:
             if exc.time != 0.0:
                 raise SourceError(
@@ -406,7 +624,7 @@ def build_model(
                 xy = (L.pos[s][0] - t[0] * dist, L.pos[s][1] - t[1] * dist)
                 k = B.add(xy, bead, ("ghost", s, g), t, vel=(vg * t[0], vg * t[1]))
                 compress.append((k, (t[0] * shift, t[1] * shift)))
-                topo_pairs.append((k, prev))
+                extra_pairs.append((k, prev))
                 prev, dist = k, dist + bead.diameter
     # Exits: sensor walls or extension beads.
     for x in (n for n in L.order if L.kind[n] == "exit"):
@@ -421,44 +639,51 @@ def build_model(
             for k in range(extension_beads):
                 xy = (L.pos[x][0] + t[0] * dist, L.pos[x][1] + t[1] * dist)
                 i = B.add(xy, bead, ("extension", x, k), t)
-                topo_pairs.append((prev, i))
+                extra_pairs.append((prev, i))
                 prev, dist = i, dist + bead.diameter
-    return _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_beads, contact_gap, law,
+    topo_pairs.append(np.array(extra_pairs, dtype=np.int64).reshape(-1, 2))
+    return _assemble(B, mode, wall, np.concatenate(topo_pairs), backing, compress, node_bead,
+                     (L.order, chains, chain_start), contact_gap, law,
                      {"mode": mode, "source": source, "exit": exit, "wall": wall.name,
                       "extension_beads": extension_beads if exit == "extend" else 0,
                       "corner_backing": corner_backing})
 
 
-def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_beads, contact_gap, law,
+def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chains, contact_gap, law,
               settings) -> DemModel:
-    pos = np.array(B.pos, dtype=float)
-    vel = np.array(B.vel, dtype=float)
-    beads = B.bead
-    radius = np.array([b.radius for b in beads])
-    mass = np.array([b.mass for b in beads])
-    model_labels = tuple(B.label)
-    pairs = {tuple(sorted(p)) for p in topo_pairs}
+    pos, vel, kinds, kind, axis = B.arrays()
+    n = len(pos)
+    beads = BeadKinds(kinds, kind)
+    radius = beads.table(lambda b: b.radius)
+    mass = beads.table(lambda b: b.mass)
+    order, chain_keys, chain_start = chains
+    model_labels = BeadLabels(list(order), chain_keys, chain_start, tuple(B.added))
+    topo = np.sort(topo_pairs, axis=1)
     r_max = radius.max()
     try:
-        near = cKDTree(pos).query_pairs(2.0 * r_max * (1.0 + contact_gap))
+        near = cKDTree(pos).query_pairs(2.0 * r_max * (1.0 + contact_gap), output_type="ndarray")
     except ValueError:  # coordinates so large that the search's distances overflow
         raise GeometryError(f"bead positions reach {np.abs(pos).max():.3g} m: too far from the origin to "
                             "search for contacts; move the scene near the origin") from None
-    for i, j in near:
-        gap = np.linalg.norm(pos[i] - pos[j]) - radius[i] - radius[j]
-        if gap <= contact_gap * 2.0 * min(radius[i], radius[j]):
-            pairs.add((i, j))
-    pairs = sorted(pairs)
-    ci = np.array([p[0] for p in pairs], dtype=np.int64)
-    cj = np.array([p[1] for p in pairs], dtype=np.int64)
+    near = near.astype(np.int64).reshape(-1, 2)
+    ni, nj = near[:, 0], near[:, 1]
+    gap = np.sqrt(np.einsum("ij,ij->i", pos[ni] - pos[nj], pos[ni] - pos[nj])) - radius[ni] - radius[nj]
+    near = near[gap <= contact_gap * 2.0 * np.minimum(radius[ni], radius[nj])]
+    # every pair once, in order (i < j, sorted by i then j): one int64 key a pair
+    key = np.unique(np.concatenate([topo[:, 0] * n + topo[:, 1], near[:, 0] * n + near[:, 1]]))
+    ci, cj = key // n, key % n
+    del key, topo, near, ni, nj, gap
     cr = radius[ci] + radius[cj]
     sep = pos[cj] - pos[ci]
     dist = np.linalg.norm(sep, axis=1)
     check_overlaps(pos, radius, model_labels, pairs=np.stack([ci, cj], axis=1))  # validate's rule and message
     # Pairs that touch up to round-off touch exactly: no spurious 1e-18 m overlaps at t = 0.
     touch = np.abs(dist - cr) <= OVERLAP_RTOL * cr
-    ck = np.array([bead_bead_stiffness(beads[i], beads[j]) for i, j in pairs])
-    disp = np.zeros_like(pos)
+    del sep, dist
+    pair_k = np.array([[bead_bead_stiffness(a, b) for b in kinds] for a in kinds], dtype=float).reshape(
+        len(kinds), len(kinds))
+    ck = pair_k[kind[ci], kind[cj]]
+    disp = np.zeros((n, 3))
     for i, (dx, dy) in compress:  # an injected wave's ghosts, pre-compressed onto its profile
         disp[i, 0] += dx
         disp[i, 1] += dy
@@ -471,8 +696,11 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
 
     # Every bead's channel: the pair of walls along its axis, kept as one entry (its lateral
     # direction), which the kernels evaluate with one projection for both walls.
-    channel_lateral = np.array([(-ay, ax, 0.0) for ax, ay in B.axis]).reshape(-1, 3)
-    channel_k = np.array([bead_wall_stiffness(b, wall) for b in beads])
+    channel_lateral = np.empty((n, 2))
+    channel_lateral[:, 0] = -axis[:, 1]
+    channel_lateral[:, 1] = axis[:, 0]
+    del axis
+    channel_k = beads.table(lambda b: bead_wall_stiffness(b, wall))
     for i, (nx_, ny_), material in backing:
         add_wall(i, (nx_, ny_, 0.0), material)
     wb = np.array(wb, dtype=np.int64)
@@ -481,7 +709,7 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         ck = np.full(len(ck), law.kn)
         kw = law.kn if law.kn_wall is None else law.kn_wall
         wk, channel_k = np.full(len(wk), kw), np.full(len(channel_k), kw)
-    if law.damping is None:
+    if law.damping is None:  # calloc'd zeros: no memory is touched for them
         cg, wg, chg = np.zeros(len(ck)), np.zeros(len(wb)), np.zeros(len(mass))
     else:  # reduced mass and radius of each contact; a wall is infinitely heavy and flat
         cg = law.damping.contact_coefficient(mass[ci] * mass[cj] / (mass[ci] + mass[cj]),
@@ -499,21 +727,20 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chain_bea
         contact_j=cj,
         contact_k=ck,
         contact_r=cr,
-        contact_sep=sep,
         contact_touch=touch,
         wall_bead=wb,
         wall_normal=np.array(wn, dtype=float).reshape(-1, 3),
         wall_k=wk,
         wall_overlap=np.zeros(len(wb)),
-        channel_lateral=channel_lateral,
+        lateral=channel_lateral,
         channel_k=channel_k,
         contact_g=np.atleast_1d(np.asarray(cg, dtype=float)),
         wall_g=np.atleast_1d(np.asarray(wg, dtype=float)).reshape(-1),
         channel_g=np.atleast_1d(np.asarray(chg, dtype=float)),
         labels=model_labels,
-        beads=tuple(beads),
+        beads=beads,
         node_bead=node_bead,
-        chain_beads=chain_beads,
+        chain_beads=ChainBeads(chain_keys, chain_start),
         settings=settings,
         law=law,
     )

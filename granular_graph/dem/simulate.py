@@ -299,8 +299,11 @@ def simulate(
         est = _from_analytic(G, model, expected)
     n = model.n_beads
     bead_of = model.beads
+    # The peak velocity grows with the amplitude: each bead kind's strongest pulse gives its largest.
+    ceiling = est["ceiling"]
     v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
-                 max(peak_particle_velocity(bead_of[i], est["ceiling"][i]) for i in range(n)))
+                 max(peak_particle_velocity(b, float(np.max(ceiling[bead_of.index == k])))
+                     for k, b in enumerate(bead_of.kinds) if np.any(bead_of.index == k)))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
     detect = est["detect"]
     if law.name == "hooke":  # thresholds from the striker's Hooke collision force, F = v sqrt(m k / 2)
@@ -406,11 +409,13 @@ def _bead_values(G, model: DemModel, on_chain, on_node, on_source, on_exit) -> n
     """One number per bead of ``model``: its chain's, its junction's, its source's (striker and
     ghosts) or its exit's (extension beads)."""
     out = np.full(model.n_beads, np.nan)
-    for e, idx in model.chain_beads.items():
-        out[idx] = on_chain(e)
+    chains = model.chain_beads
+    start = chains.start  # a chain's beads are contiguous, the chains one after another
+    out[start[0]:start[-1]] = np.repeat(np.array([on_chain(e) for e in chains], dtype=float).reshape(-1),
+                                        np.diff(start))
     for node, i in model.node_bead.items():
         out[i] = on_node(node)
-    for i, lab in enumerate(model.labels):
+    for i, lab in model.labels.added():
         if lab[0] in ("striker", "ghost"):
             out[i] = on_source(lab[1])
         elif lab[0] == "extension":
@@ -422,47 +427,89 @@ def _estimate(G, model: DemModel, excitation: dict) -> dict:
     """The DEM's own settings (module docstring): per-bead amplitudes and the end time."""
     default = G.graph.get("bead", DEFAULT_BEAD)
     bead_e = {(u, v): d.get("bead", default) for u, v, d in G.edges(data=True)}
+    pos = dict(G.nodes(data="pos"))
     share = -1.0 / HERTZ.energy_exponent  # equal energy split: F_branch = F k^share
     typ, low, t_at, up = {}, {}, {}, {}  # per node: amplitude, detection floor, latest arrival, sources
     typ_e, low_e = {}, {}
+    speeds = {}  # (bead, amplitude) -> solitary-wave speed: a scene carries few distinct amplitudes
+    srcs = list(excitation)
+    bit = {s: 1 << q for q, s in enumerate(srcs)}  # a node's upstream sources: one bit a source
     for n in nx.topological_sort(G):
-        preds = list(G.predecessors(n))
+        preds = G.pred[n]
         if n in excitation:
             typ[n] = low[n] = excitation[n].amplitude
-            t_at[n], up[n] = excitation[n].time, frozenset([n])
+            t_at[n], up[n] = excitation[n].time, bit[n]
         else:
             typ[n] = min(typ_e[p, n] for p in preds)
             low[n] = min(low_e[p, n] for p in preds)
-            t_at[n] = max(t_at[p] + _length(G, p, n) / wave_speed(bead_e[p, n], typ_e[p, n]) for p in preds)
-            up[n] = frozenset().union(*(up[p] for p in preds))
-        succ = list(G.successors(n))
+            arrive = []
+            for p in preds:
+                key = (bead_e[p, n], typ_e[p, n])
+                speed = speeds.get(key)
+                if speed is None:
+                    speed = speeds[key] = wave_speed(*key)
+                arrive.append(t_at[p] + _length(pos, p, n) / speed)
+            t_at[n] = max(arrive)
+            mask = 0
+            for p in preds:
+                mask |= up[p]
+            up[n] = mask
+        succ = G.succ[n]
         fan = len(succ) ** share if succ else 1.0
         loss, floor = (1.0, 1.0) if n in excitation else (JUNCTION_LOSS, DETECTION_LOSS)
         for v in succ:
             typ_e[n, v] = typ[n] * fan * loss
             low_e[n, v] = low[n] * fan * floor
     source_bead = {s: bead_e[s, next(iter(G.successors(s)))] for s in excitation}
+    source_energy = [energy(source_bead[s], excitation[s].amplitude) for s in srcs]
+    total = _upstream_energy(up, source_energy)
+    cache = {}
 
-    def ceiling(bead, sources):
+    def ceiling(bead, node):
         # the strongest pulse a bead can carry: all the energy of the sources upstream of it
-        if len(sources) == 1 and source_bead[next(iter(sources))] == bead:
-            return excitation[next(iter(sources))].amplitude
-        return amplitude_from_energy(bead, sum(energy(source_bead[s], excitation[s].amplitude) for s in sources))
+        mask = up[node]
+        if not mask & (mask - 1):  # one source
+            s = srcs[mask.bit_length() - 1]
+            if source_bead[s] == bead:
+                return excitation[s].amplitude
+        key = (bead, total[node])
+        value = cache.get(key)
+        if value is None:
+            value = cache[key] = amplitude_from_energy(bead, total[node])
+        return value
 
     bead_of = model.beads
+    start = model.chain_beads.start
+    first = {e: (int(a), int(b)) for e, a, b in zip(model.chain_beads, start[:-1], start[1:])}
     out = {
         "typical": _bead_values(G, model, typ_e.get, typ.get, typ.get, typ.get),
         "detect": _bead_values(G, model, low_e.get, low.get, low.get, low.get),
-        "ceiling": np.array([ceiling(bead_of[i], up[_upstream_node(lab)]) for i, lab in enumerate(model.labels)]),
+        "ceiling": _bead_values(G, model,
+                                lambda e: ceiling(bead_of[first[e][0]], e[0]) if first[e][1] > first[e][0] else 0.0,
+                                lambda n: ceiling(bead_of[model.node_bead[n]], n), _nan, _nan),
     }
+    for i, lab in model.labels.added():  # a striker's, ghost's or extension bead's own kind
+        out["ceiling"][i] = ceiling(bead_of[i], lab[1])
     exits = [(x, t_at[x], typ[x]) for x, k in G.nodes(data="kind") if k == "exit"]
     out["t_end"] = _end_time(model, exits, {s: e.amplitude for s, e in excitation.items()})
     return out
 
 
-def _upstream_node(lab):
-    """The node whose upstream sources reach a bead of label ``lab`` (a chain's start node)."""
-    return lab[1][0] if lab[0] == "chain" else lab[1]
+def _upstream_energy(up: dict, source_energy: list) -> dict:
+    """Per node, the total energy (J) of the sources upstream of it (``up``: a bit a source), summed in
+    the sources' order; bit masks unpacked a block of nodes at a time (memory ~ block x sources)."""
+    nodes = list(up)
+    e = np.asarray(source_energy, dtype=float)
+    width = (len(e) + 7) // 8
+    out = {}
+    block = max(1, 2**20 // max(1, len(e)))
+    for a in range(0, len(nodes), block):
+        part = nodes[a:a + block]
+        raw = np.frombuffer(b"".join(up[n].to_bytes(width, "little") for n in part), dtype=np.uint8)
+        bits = np.unpackbits(raw.reshape(len(part), width), axis=1, bitorder="little")[:, :len(e)]
+        sums = np.where(bits.astype(bool), e, 0.0).sum(axis=1)
+        out.update(zip(part, sums.tolist()))
+    return out
 
 
 def _from_analytic(G, model: DemModel, analytic) -> dict:
@@ -483,8 +530,8 @@ def _from_analytic(G, model: DemModel, analytic) -> dict:
     return {"typical": amp, "detect": amp, "ceiling": amp, "t_end": _end_time(model, exits, incident)}
 
 
-def _length(G, u, v) -> float:
-    (xu, yu), (xv, yv) = G.nodes[u]["pos"], G.nodes[v]["pos"]
+def _length(pos, u, v) -> float:
+    (xu, yu), (xv, yv) = pos[u], pos[v]
     return math.hypot(xv - xu, yv - yu)
 
 
@@ -509,9 +556,10 @@ def _end_time(model: DemModel, exits, incident) -> float:
         if model.settings["exit"] == "extend":
             t += model.settings["extension_beads"] * bead_of[i].diameter / wave_speed(bead_of[i], amp)
         worst = max(worst, 1.1 * t + 3 * pulse_duration(bead_of[i], amp))
-    n_ghost = sum(1 for lab in model.labels if lab[0] == "ghost")
+    ghosts = [lab for _, lab in model.labels.added() if lab[0] == "ghost"]
+    n_ghost = len(ghosts)
     if n_ghost:
-        src = next(lab[1] for lab in model.labels if lab[0] == "ghost")
+        src = ghosts[0][1]
         i = model.node_bead[src]
         # an injected wave starts on ghost beads upstream of its source
         speed = wave_speed(bead_of[i], incident[src])
@@ -553,3 +601,7 @@ def _progress_bar(total):
     except ImportError:  # pragma: no cover - tqdm is a dependency; keep runs going without it
         return None
     return tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, leave=False)
+
+
+def _nan(_) -> float:
+    return math.nan
