@@ -135,6 +135,27 @@ def test_branches_closer_than_the_seeds_30_degree_limit_overlap():
     assert validate(y_split(30.0))  # exactly at the limit the beads just touch
 
 
+@pytest.mark.parametrize("branches", [3, 40])
+def test_clearance_names_the_first_clashing_junction_and_pair_whatever_its_degree(branches, monkeypatch):
+    # a fan of `branches` chains 100/branches degrees apart after a clear 35-degree split: the fan's
+    # first two branches clash first; junctions of more than 32 chains are searched by a k-d tree
+    import granular_graph.network as network
+
+    G = y_split(35.0)
+    G.remove_node("exit.upper")
+    fan = add_chain(G, "split", math.radians(35.0), 5, "split", node="fan")
+    for k in range(branches):
+        add_chain(G, fan, math.radians(35.0 - 50.0 + 100.0 * k / (branches - 1)), 5, "exit", node=f"exit.{k}")
+    messages = []
+    for dense in (network._DENSE_DEGREE, 10**6):
+        monkeypatch.setattr(network, "_DENSE_DEGREE", dense)
+        with pytest.raises(ClearanceError, match=r"at junction 'fan' the first beads of chains 'fan' -> 'exit.0' "
+                                                 r"and 'fan' -> 'exit.1' overlap") as err:
+            validate(G)
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
+
+
 def test_source_with_no_outgoing_chain_is_refused():
     G = straight()
     G.add_node("s2", kind="source", pos=(0.0, 1.0))

@@ -82,8 +82,31 @@ def test_validate_cost_is_linear_in_the_beads():
     assert ratio < 8.0, f"validate took {ratio:.1f}x as long for 4x the beads"
 
 
-def test_dem_estimate_cost_is_linear_in_the_sources():
-    # every left terminal is a source: the estimate's upstream sources per bead once grew as beads x sources
+def test_dem_estimate_sums_each_sources_energy_once_not_once_a_bead(monkeypatch):
+    # every left terminal is a source; the estimate's energy ceiling once summed, for every bead, the
+    # energies of all its upstream sources (beads x sources calls): now one call a source
+    import granular_graph.dem.simulate as _  # noqa: F401  (the module, not the function of that name)
+    import sys
+
+    module = sys.modules["granular_graph.dem.simulate"]
+    calls = {"energy": 0, "amplitude_from_energy": 0}
+    for name in calls:
+        real = getattr(module, name)
+
+        def counted(*args, _real=real, _name=name):
+            calls[_name] += 1
+            return _real(*args)
+
+        monkeypatch.setattr(module, name, counted)
+    G = _wide(25)
+    n_sources = sum(k == "source" for _, k in G.nodes(data="kind"))
+    n_exits = sum(k == "exit" for _, k in G.nodes(data="kind"))
+    simulate(G, mode="2d", t_end=1e-8, energy_samples=1, max_bead_steps=None)
+    assert calls["energy"] == n_sources
+    assert calls["amplitude_from_energy"] <= n_exits  # the strongest pulse is at the exits (one bead kind)
+
+
+def test_dem_setup_cost_is_linear_in_the_beads_and_sources():
     small, large = _wide(25), _wide(100)
     run = lambda G: simulate(G, mode="2d", t_end=1e-8, energy_samples=1, max_bead_steps=None)  # noqa: E731
     run(small)

@@ -142,6 +142,7 @@ class DemModel:
         Initial displacements from ``pos`` (non-zero only for the pre-compressed
         beads of an injected wave) and velocities.
     mass, radius : ndarray, shape (n,)
+        (``radius``: a property, from the bead kinds.)
     contact_i, contact_j : ndarray of int64, shape (m,)
     contact_k : ndarray, shape (m,)
         Hertz stiffness K_ij (F = K delta^(3/2)).
@@ -188,7 +189,6 @@ class DemModel:
     disp: np.ndarray
     vel: np.ndarray
     mass: np.ndarray
-    radius: np.ndarray
     contact_i: np.ndarray
     contact_j: np.ndarray
     contact_k: np.ndarray
@@ -213,6 +213,11 @@ class DemModel:
     @property
     def n_beads(self) -> int:
         return len(self.mass)
+
+    @property
+    def radius(self) -> np.ndarray:
+        """Bead radii (m), shape (n,) (made on access from the bead kinds)."""
+        return self.beads.table(lambda b: b.radius)
 
     @property
     def contact_sep(self) -> np.ndarray:
@@ -683,7 +688,7 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chains, c
     pair_k = np.array([[bead_bead_stiffness(a, b) for b in kinds] for a in kinds], dtype=float).reshape(
         len(kinds), len(kinds))
     ck = pair_k[kind[ci], kind[cj]]
-    disp = np.zeros((n, 3))
+    disp = np.zeros((n, 3))  # calloc'd: only the rows written below take memory
     for i, (dx, dy) in compress:  # an injected wave's ghosts, pre-compressed onto its profile
         disp[i, 0] += dx
         disp[i, 1] += dy
@@ -722,7 +727,6 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chains, c
         disp=disp,
         vel=vel,
         mass=mass,
-        radius=radius,
         contact_i=ci,
         contact_j=cj,
         contact_k=ck,

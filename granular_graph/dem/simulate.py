@@ -300,10 +300,8 @@ def simulate(
     n = model.n_beads
     bead_of = model.beads
     # The peak velocity grows with the amplitude: each bead kind's strongest pulse gives its largest.
-    ceiling = est["ceiling"]
     v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
-                 max(peak_particle_velocity(b, float(np.max(ceiling[bead_of.index == k])))
-                     for k, b in enumerate(bead_of.kinds) if np.any(bead_of.index == k)))
+                 max(peak_particle_velocity(b, a) for b, a in est["strongest"].items()))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
     detect = est["detect"]
     if law.name == "hooke":  # thresholds from the striker's Hooke collision force, F = v sqrt(m k / 2)
@@ -434,7 +432,11 @@ def _estimate(G, model: DemModel, excitation: dict) -> dict:
     speeds = {}  # (bead, amplitude) -> solitary-wave speed: a scene carries few distinct amplitudes
     srcs = list(excitation)
     bit = {s: 1 << q for q, s in enumerate(srcs)}  # a node's upstream sources: one bit a source
-    for n in nx.topological_sort(G):
+    order = list(nx.topological_sort(G))
+    owners = _owners(G, model, order)
+    keep = {n for n, k in owners.items() if k.maximal}  # masks kept past their successors: see _strongest
+    left = {n: len(G.succ[n]) for n in order}  # successors still to read a node's mask
+    for n in order:
         preds = G.pred[n]
         if n in excitation:
             typ[n] = low[n] = excitation[n].amplitude
@@ -453,6 +455,9 @@ def _estimate(G, model: DemModel, excitation: dict) -> dict:
             mask = 0
             for p in preds:
                 mask |= up[p]
+                left[p] -= 1
+                if not left[p] and p not in keep:
+                    up[p] = _single(up[p])  # memory ~ the frontier x sources, not nodes x sources
             up[n] = mask
         succ = G.succ[n]
         fan = len(succ) ** share if succ else 1.0
@@ -460,56 +465,87 @@ def _estimate(G, model: DemModel, excitation: dict) -> dict:
         for v in succ:
             typ_e[n, v] = typ[n] * fan * loss
             low_e[n, v] = low[n] * fan * floor
+    for n in order:
+        if n not in keep:
+            up[n] = _single(up[n])
     source_bead = {s: bead_e[s, next(iter(G.successors(s)))] for s in excitation}
-    source_energy = [energy(source_bead[s], excitation[s].amplitude) for s in srcs]
-    total = _upstream_energy(up, source_energy)
-    cache = {}
-
-    def ceiling(bead, node):
-        # the strongest pulse a bead can carry: all the energy of the sources upstream of it
-        mask = up[node]
-        if not mask & (mask - 1):  # one source
-            s = srcs[mask.bit_length() - 1]
-            if source_bead[s] == bead:
-                return excitation[s].amplitude
-        key = (bead, total[node])
-        value = cache.get(key)
-        if value is None:
-            value = cache[key] = amplitude_from_energy(bead, total[node])
-        return value
-
-    bead_of = model.beads
-    start = model.chain_beads.start
-    first = {e: (int(a), int(b)) for e, a, b in zip(model.chain_beads, start[:-1], start[1:])}
+    source_energy = np.array([energy(source_bead[s], excitation[s].amplitude) for s in srcs], dtype=float)
     out = {
         "typical": _bead_values(G, model, typ_e.get, typ.get, typ.get, typ.get),
         "detect": _bead_values(G, model, low_e.get, low.get, low.get, low.get),
-        "ceiling": _bead_values(G, model,
-                                lambda e: ceiling(bead_of[first[e][0]], e[0]) if first[e][1] > first[e][0] else 0.0,
-                                lambda n: ceiling(bead_of[model.node_bead[n]], n), _nan, _nan),
+        "strongest": _strongest(model.beads.kinds, owners, up, srcs, source_bead, source_energy,
+                                {s: e.amplitude for s, e in excitation.items()}),
     }
-    for i, lab in model.labels.added():  # a striker's, ghost's or extension bead's own kind
-        out["ceiling"][i] = ceiling(bead_of[i], lab[1])
     exits = [(x, t_at[x], typ[x]) for x, k in G.nodes(data="kind") if k == "exit"]
     out["t_end"] = _end_time(model, exits, {s: e.amplitude for s, e in excitation.items()})
     return out
 
 
-def _upstream_energy(up: dict, source_energy: list) -> dict:
-    """Per node, the total energy (J) of the sources upstream of it (``up``: a bit a source), summed in
-    the sources' order; bit masks unpacked a block of nodes at a time (memory ~ block x sources)."""
-    nodes = list(up)
-    e = np.asarray(source_energy, dtype=float)
-    width = (len(e) + 7) // 8
-    out = {}
-    block = max(1, 2**20 // max(1, len(e)))
-    for a in range(0, len(nodes), block):
-        part = nodes[a:a + block]
-        raw = np.frombuffer(b"".join(up[n].to_bytes(width, "little") for n in part), dtype=np.uint8)
-        bits = np.unpackbits(raw.reshape(len(part), width), axis=1, bitorder="little")[:, :len(e)]
-        sums = np.where(bits.astype(bool), e, 0.0).sum(axis=1)
-        out.update(zip(part, sums.tolist()))
+class _Owner:
+    """Bead kinds, as bits of ``model.beads.kinds``: those of the beads a node's upstream sources set the
+    ceiling of (``own``: its junction bead, its outgoing chains' beads, the beads the DEM adds at it),
+    those its descendants own (``below``), and those it owns and no descendant does (``maximal``)."""
+
+    __slots__ = ("own", "below", "maximal")
+
+    def __init__(self):
+        self.own = self.below = self.maximal = 0
+
+
+def _owners(G, model: DemModel, order) -> dict:
+    """Per node, its :class:`_Owner`: the kinds its beads have and those no descendant's beads have."""
+    index = model.beads.index
+    start = model.chain_beads.start
+    out = {n: _Owner() for n in order}
+    for n, i in model.node_bead.items():
+        out[n].own |= 1 << int(index[i])
+    for (u, _), a, b in zip(model.chain_beads, start[:-1], start[1:]):
+        if b > a:
+            out[u].own |= 1 << int(index[a])
+    for i, lab in model.labels.added():  # strikers and ghosts at their source, extensions at their exit
+        out[lab[1]].own |= 1 << int(index[i])
+    for n in reversed(order):
+        o = out[n]
+        for v in G.succ[n]:
+            o.below |= out[v].own | out[v].below
+        o.maximal = o.own & ~o.below
     return out
+
+
+def _single(mask: int):
+    """A node's mask reduced to what :func:`_strongest` reads of a node that is not maximal: its one
+    source's bit, or 0 for several."""
+    return mask if not mask & (mask - 1) else 0
+
+
+def _strongest(kinds, owners: dict, up: dict, srcs: list, source_bead: dict, source_energy, amplitude: dict) -> dict:
+    """Per bead kind, the strongest pulse (N) a bead of that kind can carry: all the energy of the sources
+    upstream of it in one solitary wave, or, a bead like its one source's, that source's pulse.
+
+    The upstream sources only grow downstream, so each kind's strongest pulse is at a node that owns
+    beads of it and has no descendant that does (``maximal``), or on a bead of its one source's kind:
+    only those nodes' masks are summed (exactly, :func:`math.fsum`), not every node's.
+    """
+    strongest: dict = {}
+
+    def offer(bead, value):
+        if value > strongest.get(bead, -math.inf):
+            strongest[bead] = value
+
+    width = (len(srcs) + 7) // 8
+    for n, o in owners.items():
+        mask = up[n]
+        for k, bead in enumerate(kinds):
+            if not o.own >> k & 1:
+                continue
+            if mask and not mask & (mask - 1) and source_bead[srcs[mask.bit_length() - 1]] == bead:
+                offer(bead, amplitude[srcs[mask.bit_length() - 1]])  # one source, its own bead: its pulse
+            elif o.maximal >> k & 1:
+                bits = np.unpackbits(np.frombuffer(mask.to_bytes(width, "little"), dtype=np.uint8),
+                                     bitorder="little")[:len(srcs)]
+                total = math.fsum(source_energy[bits.astype(bool)].tolist())
+                offer(bead, amplitude_from_energy(bead, total))
+    return strongest
 
 
 def _from_analytic(G, model: DemModel, analytic) -> dict:
@@ -527,7 +563,9 @@ def _from_analytic(G, model: DemModel, analytic) -> dict:
             f"expected= must be the analytic result of this scene (propagate(G) with the same excitation); "
             f"it has no entry {exc}"
         ) from None
-    return {"typical": amp, "detect": amp, "ceiling": amp, "t_end": _end_time(model, exits, incident)}
+    kinds, index = model.beads.kinds, model.beads.index
+    strongest = {b: float(np.max(amp[index == k])) for k, b in enumerate(kinds) if np.any(index == k)}
+    return {"typical": amp, "detect": amp, "strongest": strongest, "t_end": _end_time(model, exits, incident)}
 
 
 def _length(pos, u, v) -> float:
@@ -601,7 +639,3 @@ def _progress_bar(total):
     except ImportError:  # pragma: no cover - tqdm is a dependency; keep runs going without it
         return None
     return tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, leave=False)
-
-
-def _nan(_) -> float:
-    return math.nan
