@@ -305,7 +305,7 @@ def simulate(
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
     detect = est["detect"]
     if law.name == "hooke":  # thresholds from the striker's Hooke collision force, F = v sqrt(m k / 2)
-        detect = detect / max(est["typical"][i] for i in model.node_bead.values()) * max(
+        detect = detect / float(np.max(est["typical"][list(model.node_bead.values())])) * max(
             float(np.max(np.linalg.norm(model.vel, axis=1))) * math.sqrt(0.5 * float(np.min(model.mass)) * law.kn),
             1e-300)
     default_dt = tc / safety
@@ -333,7 +333,10 @@ def simulate(
     probe_idx = _probe_beads(G, model, probes)
     if probe_stride is None:
         typical = est["typical"]
-        tau = min(pulse_duration(bead_of[i], typical[i]) for i in probe_idx) if len(probe_idx) else t_end
+        # a pulse is the shorter the stronger: each bead kind's shortest is at its strongest probe
+        kind = bead_of.index[probe_idx]
+        tau = min(pulse_duration(bead_of.kinds[k], float(np.max(typical[probe_idx[kind == k]])))
+                  for k in np.unique(kind).tolist()) if len(probe_idx) else t_end
         probe_stride = max(1, int(tau / dt / 20))
     record = (steps // probe_stride) * len(probe_idx) * 8
     if record > MAX_RECORD_BYTES:
