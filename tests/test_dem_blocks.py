@@ -119,3 +119,43 @@ def test_freeze_refuses_bad_tolerances_and_rk4():
         simulate(chain(10), mode="2d", freeze=1e-6, integrator="rk4")
     with pytest.raises(GranularGraphError, match="positive"):
         Stepper(build_model(chain(10), mode="2d"), 1e-8, freeze=(0.0, 1e-9, 1e-6))
+
+
+def test_a_run_until_the_exits_stops_once_every_exit_pulse_is_recorded():
+    from granular_graph import honeycomb
+
+    G = honeycomb(3, 8, excite="all", lead_beads=8)  # its estimated end time is 1.7x the arrival
+    full = simulate(G, mode="2d", probes="exits")
+    short = simulate(G, mode="2d", probes="exits", until="exits")
+    exits = [full.model.node_bead[x] for x in G if G.out_degree(x) == 0]
+    assert short.steps < full.steps and short.t_end == pytest.approx(short.steps * short.dt)
+    assert short.settings["until"] == "exits"
+    # the exits' leading pulses are those of the full run, bit for bit (the same steps, up to the stop)
+    assert np.array_equal(short.peak_force[exits], full.peak_force[exits])
+    assert np.array_equal(short.peak_time[exits], full.peak_time[exits])
+    assert np.all(short.peak_time[exits] <= short.t_end)
+
+
+def test_until_refuses_other_values():
+    from granular_graph.errors import DemOptionError
+
+    with pytest.raises(DemOptionError, match="until must be"):
+        simulate(chain(10), mode="2d", until="exit")
+
+
+def test_the_performance_report_section_formats_every_figure():
+    from validation.dem_performance.run import summary
+
+    res = {"load": 1.0, "chain": {m: {"ns": 4.0, "amp_err": 7e-6} for m in ("2d", "3d")},
+           "awake": {"2d": 6.0, "3d": 8.0},
+           "lammps": {m: {"lammps_ns": 40.0, "ours_ns": 4.0, "ratio": 10.0} for m in ("2d", "3d")},
+           "threads": {m: {"beads": 100_000, "ns_1": 6.0, "ns_2": 3.3, "speedup": 1.8, "identical": True}
+                       for m in ("2d", "3d")},
+           "batch": {m: {"single_s": 2.0, "batch_s": 1.0} for m in ("2d", "3d")},
+           "freeze": {"chain": {"beads": 10, "frozen": 3, "leading_max_rel": 0.0, "traces_max_rel": 1e-9,
+                                "wall_full_s": 1.0, "wall_frozen_s": 0.5}},
+           "scale": [{"beads": 1000, "graph_cpu": 0.01, "validate_cpu": 0.01, "build_model_cpu": 0.01,
+                      "setup_cpu": 0.01, "model_bytes": 1.6e5, "stepper_bytes": 1.7e5}],
+           "big": None}
+    text = summary(res)
+    assert "10.00x" in text and "1.80x" in text and "2.00x" in text and "| 1,000 |" in text

@@ -30,6 +30,9 @@ def test_undamped_runs_are_bit_for_bit_the_elastic_kernels(scene):
     golden = np.load(GOLDEN)
     res = ELASTIC_SCENES[scene]()
     for key in RECORDED:
+        if key == "peak_time":  # times are (global step) x dt now, not t0 + k dt: the same to round-off
+            assert np.allclose(res.peak_time, golden[f"{scene}/peak_time"], rtol=1e-14, atol=0, equal_nan=True)
+            continue
         assert np.array_equal(getattr(res, key), golden[f"{scene}/{key}"], equal_nan=True), key
 
 
@@ -153,6 +156,9 @@ def test_zero_viscoelastic_damping_runs_the_elastic_result_bit_for_bit(scene):
     golden = np.load(GOLDEN)
     res = ELASTIC_SCENES[scene](damping=("viscoelastic", 0.0))
     for key in RECORDED:
+        if key == "peak_time":  # (global step) x dt: as above
+            assert np.allclose(res.peak_time, golden[f"{scene}/peak_time"], rtol=1e-14, atol=0, equal_nan=True)
+            continue
         assert np.array_equal(getattr(res, key), golden[f"{scene}/{key}"], equal_nan=True), key
     assert res.dissipated == 0.0
 

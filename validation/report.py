@@ -37,6 +37,7 @@ CASES = {
     "speed_accuracy": "Speed and accuracy of every model level",
     "beyond_seed": "Beyond the seed's network: every fast level against the DEM",
     "disorder": "Disorder ensembles: exit statistics, effective N0 and xi0, a DEM check",
+    "dem_performance": "DEM performance: cores, batches, frozen beads, LAMMPS, 1e6 beads",
 }
 
 

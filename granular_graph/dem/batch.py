@@ -70,7 +70,7 @@ import math
 import numpy as np
 
 from ..errors import DemOptionError, GranularGraphError
-from .geometry import DemModel
+from .geometry import BeadKinds, DemModel
 from .result import DemResult
 from .simulate import MAX_RECORD_BYTES, _advance, _checked_options, _plan, _Run, simulate
 from .stepper import Stepper, _widen
@@ -87,10 +87,19 @@ STEP_SPREAD = 1.05
 """The longest scene of a batch runs at most this many times the steps of its shortest (the others'
 beads keep stepping until the batch ends: at most 5 % of its bead-steps are spent so)."""
 
-_STACKED = ("pos", "disp", "vel", "mass", "radius", "contact_k", "contact_r", "contact_sep", "contact_touch",
-            "wall_normal", "wall_k", "wall_overlap", "channel_lateral", "channel_k", "contact_g", "wall_g",
-            "channel_g")
+_STACKED = ("pos", "disp", "vel", "mass", "contact_k", "contact_r", "contact_touch", "wall_normal", "wall_k",
+            "wall_overlap", "lateral", "channel_k", "contact_g", "wall_g", "channel_g")
 """DemModel arrays that a disjoint union stacks as they are (its index arrays are offset)."""
+
+
+def _union_kinds(models) -> BeadKinds:
+    """The bead kinds of a union: every model's kinds once, every bead's index into them."""
+    kinds: list = []
+    for m in models:
+        kinds += [k for k in m.beads.kinds if k not in kinds]
+    index = np.concatenate([np.array([kinds.index(k) for k in m.beads.kinds], np.int64)[m.beads.index]
+                            for m in models])
+    return BeadKinds(tuple(kinds), index.astype(models[0].beads.index.dtype))
 
 
 def disjoint_union(models) -> DemModel:
@@ -127,7 +136,7 @@ def disjoint_union(models) -> DemModel:
         mode=first.mode,
         **arrays,
         labels=tuple(lab for m in models for lab in m.labels),
-        beads=tuple(b for m in models for b in m.beads),
+        beads=_union_kinds(models),
         node_bead={(q, n): i + off for q, (m, off) in enumerate(zip(models, offsets)) for n, i in m.node_bead.items()},
         chain_beads={(q, e): idx + off for q, (m, off) in enumerate(zip(models, offsets))
                      for e, idx in m.chain_beads.items()},
@@ -188,6 +197,8 @@ def simulate_many(graphs, *, expected=None, batch_beads: int = DEFAULT_BATCH_BEA
         raise DemOptionError(f"batch_beads must be an integer >= 1 (beads in one batch), got {batch_beads!r}")
     opts = _simulate_options(options)
     progress, on_estimate = opts.pop("progress"), opts["on_estimate"]
+    if opts.pop("until") != "end":  # scenes of a batch share one stepper: each stops at its own end time
+        raise DemOptionError("simulate_many runs every scene to its end time: until='exits' is simulate()'s alone")
     checked = _checked_options(**opts)
     runs = []
     for q, (G, exp) in enumerate(zip(graphs, expected)):

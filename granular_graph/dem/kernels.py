@@ -93,7 +93,7 @@ Walls.__doc__ = "Single walls: bead (int64), unit normal into it (w, dim), stiff
 Channels = namedtuple("Channels", "lateral k g")
 Channels.__doc__ = ("Every bead's channel: in-plane lateral unit vector (n, 2), bead-wall stiffness (n,), "
                     "damping g (n,).")
-Trackers = namedtuple("Trackers", "thr2 state peak2 tpeak left2 right2 prev2 f2")
+Trackers = namedtuple("Trackers", "thr2 state peak2 tpeak left2 right2 prev2")
 Trackers.__doc__ = """Leading-pulse trackers, per bead: squared threshold, state (int8), squared peak and its
 time, squared samples before / after the peak and the previous one, current squared F_i."""
 Records = namedtuple("Records", "probes probe_stride probe_out probe_count energy_stride energy_out energy_count "
@@ -557,7 +557,7 @@ def _record(g, beads, law, contacts, walls, channels, records):
 def _trackers(absf, awake, trackers, t, bead_on, b0, b1):
     """Advance the leading-pulse trackers of beads lo..hi-1 by one sample at time t.  Sleeping beads
     feel nothing."""
-    thr2, state, peak2, tpeak, left2, right2, prev2, f2 = trackers
+    thr2, state, peak2, tpeak, left2, right2, prev2 = trackers
     dim = absf.shape[1]
     n = absf.shape[0]
     for q in range(b0, b1):
@@ -572,7 +572,6 @@ def _trackers(absf, awake, trackers, t, bead_on, b0, b1):
             for a in range(dim):
                 x += absf[i, a] * absf[i, a]
             x *= 0.25
-            f2[i] = x
             if s == _WAITING:
                 if x > thr2[i]:
                     state[i] = _RISING
@@ -611,6 +610,7 @@ def _trackers(absf, awake, trackers, t, bead_on, b0, b1):
 
 #: Beads (and contacts) per block of the Verlet loops.
 BLOCK = 64
+_INDEX = np.int32  # contact positions in Blocks: 4 bytes each (scenes of up to 2^31 contacts)
 
 Blocks = namedtuple("Blocks", "bead_on contact_on ptr first cb_lo cb_hi bc_ptr bc_pos pblock")
 Blocks.__doc__ = """Blocks of the Verlet step: per block of BLOCK beads its flag bead_on (uint8; on: holds an awake
@@ -644,7 +644,7 @@ def blocks(awake: np.ndarray, contacts: Contacts, ptr: np.ndarray) -> Blocks:
     contact_on = np.zeros(len(cb_lo), np.uint8)
     contact_on[pblock[(awake[ci] != 0) | (awake[cj] != 0)]] = 1
     return Blocks(bead_on, contact_on, ptr, first, cb_lo.astype(np.int64), cb_hi.astype(np.int64), bc_ptr,
-                  pos[order], pblock.astype(np.int64))
+                  pos[order].astype(_INDEX), pblock.astype(_INDEX))
 
 
 @njit(cache=True)
@@ -729,7 +729,8 @@ def freeze(beads, contacts, channels, trackers, blk, quiet, v2_tol, delta_tol, h
                 vel[i, a] = 0.0
                 force[i, a] = 0.0
                 absf[i, a] = 0.0
-                dforce[i, a] = 0.0
+                if dforce.shape[0]:
+                    dforce[i, a] = 0.0
         if not live:
             blk.bead_on[q] = 0
     if frozen:
@@ -875,7 +876,7 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
     vf = vel.reshape(nd)
     ff = force.reshape(nd)
     af = absf.reshape(nd)
-    df = dforce.reshape(nd)
+    df = dforce.reshape(dforce.shape[0] * dim)  # empty for an elastic law (never read)
     damped = law is not None and law.damping != ELASTIC
     hm = np.empty(nd)  # half-kick factor per component
     for i in range(n):
@@ -937,7 +938,7 @@ def run(method, n_steps, dt, t0, step0, beads, law, contacts, walls, channels, t
     """Advance ``n_steps`` steps from time ``t0`` (global step ``step0``); returns the new time.
 
     ``beads.force`` / ``beads.absf`` must hold the forces at the state on entry (they do on
-    exit); ``trackers.f2`` receives the squared particle forces of the beads whose leading
+    exit); ``trackers.prev2`` holds the squared particle forces of the beads whose leading
     pulse is still being tracked.  Probe particle forces are written every
     ``records.probe_stride`` steps and the total energy (kinetic + stored + dissipated so
     far) every ``records.energy_stride`` steps (global step counter ``step0`` + k), into

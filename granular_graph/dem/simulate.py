@@ -223,6 +223,7 @@ def simulate(
     law: ContactLaw = HERTZ,
     damping=None,
     freeze: float | None = None,
+    until: str = "end",
 ) -> DemResult:
     """Simulate the scene ``G`` with the DEM.
 
@@ -283,6 +284,12 @@ def simulate(
         counts the beads it froze).  Its error on the leading pulses and the trains is
         measured in docs/validation.md ("DEM performance").
 
+    until : {"end", "exits"}
+        Run to the end time (default), or stop as soon as every exit's leading pulse
+        is recorded (its particle force fell below half its peak; checked every ~0.2 s
+        of computing): the estimated end time is conservative, several times the
+        arrival in large networks.  ``DemResult.steps`` / ``t_end`` say where it stopped.
+
     Examples
     --------
     >>> from granular_graph.topologies import chain
@@ -306,13 +313,20 @@ def simulate(
                       probe_capacity=run.steps // run.probe_stride if len(run.probe_beads) else 0,
                       energy_stride=run.energy_stride, energy_capacity=run.steps // run.energy_stride + 1,
                       freeze=run.freeze)
-    wall_time = _advance(stepper, run.steps, progress)
+    if until not in ("end", "exits"):
+        raise DemOptionError(f"until must be 'end' or 'exits', got {until!r}")
+    stop = None
+    if until == "exits":
+        exits = np.array([run.model.node_bead[x] for x in G if G.out_degree(x) == 0], np.int64)
+        stop = lambda: bool(np.all(stepper.trackers.state[exits] == 2))  # noqa: E731  (kernels._DONE)
+    wall_time = _advance(stepper, run.steps, progress, until=stop)
     peak, tpeak = stepper.leading_peaks()
     probe_t, probe_force = stepper.probe_history()
     energy_t, energy_ = stepper.energy_history()
     return run.result(peak_force=peak, peak_time=tpeak, probe_t=probe_t, probe_force=probe_force, energy_t=energy_t,
                       energy=energy_, final_pos=stepper.pos, final_vel=_widen(stepper.vel), wall_time_s=wall_time,
-                      dissipated=stepper.dissipated, settings={"frozen": stepper.frozen})
+                      dissipated=stepper.dissipated, settings={"frozen": stepper.frozen, "until": until},
+                      steps=stepper.steps)
 
 
 def _checked_options(*, mode, integrator, dt, t_end, striker_velocity, amplitude, source, exit, wall, sensor,
@@ -363,8 +377,10 @@ class _Run:
     freeze: tuple | None = None
 
     def result(self, *, peak_force, peak_time, probe_t, probe_force, energy_t, energy, final_pos, final_vel,
-               wall_time_s, dissipated, settings=None) -> DemResult:
-        """The :class:`DemResult` of this run from what its stepper recorded (``settings``: more entries)."""
+               wall_time_s, dissipated, settings=None, steps=None) -> DemResult:
+        """The :class:`DemResult` of this run from what its stepper recorded (``settings``: more entries;
+        ``steps``: where it stopped, if before its planned steps)."""
+        steps = self.steps if steps is None else int(steps)
         return DemResult(
             model=self.model,
             graph=self.graph,
@@ -378,8 +394,8 @@ class _Run:
             final_pos=final_pos,
             final_vel=final_vel,
             dt=float(self.dt),
-            t_end=float(self.steps * self.dt),
-            steps=self.steps,
+            t_end=float(steps * self.dt),
+            steps=steps,
             wall_time_s=wall_time_s,
             integrator=self.integrator,
             dissipated=dissipated,
@@ -404,11 +420,13 @@ def _plan(G: nx.DiGraph, options: dict, expected=None) -> _Run:
         est = _from_analytic(G, model, expected)
     n = model.n_beads
     bead_of = model.beads
-    v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))), _peak_velocity(bead_of, est["ceiling"]))
+    # The peak velocity grows with the amplitude: each bead kind's strongest pulse gives its largest.
+    v_peak = max(float(np.max(np.linalg.norm(model.vel, axis=1))),
+                 max(peak_particle_velocity(b, a) for b, a in est["strongest"].items()))
     tc = _shortest_contact_time(model, max(v_peak, 1e-300))
     detect = est["detect"]
     if law.name == "hooke":  # thresholds from the striker's Hooke collision force, F = v sqrt(m k / 2)
-        detect = detect / max(est["typical"][i] for i in model.node_bead.values()) * max(
+        detect = detect / float(np.max(est["typical"][list(model.node_bead.values())])) * max(
             float(np.max(np.linalg.norm(model.vel, axis=1))) * math.sqrt(0.5 * float(np.min(model.mass)) * law.kn),
             1e-300)
     default_dt = tc / safety
@@ -437,7 +455,10 @@ def _plan(G: nx.DiGraph, options: dict, expected=None) -> _Run:
     probe_stride = options["probe_stride"]
     if probe_stride is None:
         typical = est["typical"]
-        tau = min(pulse_duration(bead_of[i], typical[i]) for i in probe_idx) if len(probe_idx) else t_end
+        # a pulse is the shorter the stronger: each bead kind's shortest is at its strongest probe
+        kind = bead_of.index[probe_idx]
+        tau = min(pulse_duration(bead_of.kinds[k], float(np.max(typical[probe_idx[kind == k]])))
+                  for k in np.unique(kind).tolist()) if len(probe_idx) else t_end
         probe_stride = max(1, int(tau / dt / 20))
     record = (steps // probe_stride) * len(probe_idx) * 8
     if record > MAX_RECORD_BYTES:
@@ -453,10 +474,13 @@ def _plan(G: nx.DiGraph, options: dict, expected=None) -> _Run:
         # amplitude.  A frozen bead keeps its overlaps within freeze x that overlap, and its speed is
         # below the speed that would move it by as much over the whole run: whatever it meets later,
         # it meets it displaced by less than that.
-        f_top = float(max(est["ceiling"]))
+        f_top = float(max(est["strongest"].values()))
         k_top = float(np.max(model.contact_k)) if len(model.contact_k) else float(np.max(model.channel_k))
         overlap = f_top / law.kn if law.name == "hooke" else (f_top / k_top) ** (1.0 / law.exponent)
-        tau = max(pulse_duration(bead_of[i], est["typical"][i]) for i in model.node_bead.values())
+        # three durations of the longest pulse: the weakest expected on a bead of each kind
+        typical, index = np.asarray(est["typical"], float), bead_of.index
+        tau = max(pulse_duration(b, float(np.min(typical[(index == k) & (typical > 0)])))
+                  for k, b in enumerate(bead_of.kinds) if np.any((index == k) & (typical > 0)))
         tol = options["freeze"] * overlap
         quiet = (tol / (steps * dt), tol, 3.0 * tau)
     return _Run(graph=G, model=model, integrator=integrator, dt=dt, steps=steps, estimate=estimate,
@@ -468,23 +492,14 @@ def _plan(G: nx.DiGraph, options: dict, expected=None) -> _Run:
                           "freeze": options.get("freeze")})
 
 
-def _peak_velocity(beads, ceiling) -> float:
-    """The largest peak bead velocity of the strongest pulse each bead can carry (``ceiling``, N):
-    :func:`~granular_graph.solitary.peak_particle_velocity` once per distinct (bead, ceiling)."""
-    seen = {}
-    for bead, f in zip(beads, ceiling):
-        if (bead, f) not in seen:
-            seen[bead, f] = peak_particle_velocity(bead, f)
-    return max(seen.values())
-
-
-def _advance(stepper: Stepper, steps: int, progress, stops=(), at_stop=None) -> float:
+def _advance(stepper: Stepper, steps: int, progress, stops=(), at_stop=None, until=None) -> float:
     """Step ``stepper`` to ``steps`` steps; returns the wall time (s) of the stepping.
 
     A zero-step call first compiles (or loads from the cache) the kernel, so the time is the run's.
     The steps go in chunks of about 0.2 s, behind a progress bar when ``progress`` asks for one
     (:func:`_want_progress`); the stepper also stops at every step count of ``stops`` (ascending)
-    and calls ``at_stop(steps_done)`` there.
+    and calls ``at_stop(steps_done)`` there, and stops early once ``until()`` is true (checked
+    after every chunk).
     """
     stepper.step(0)
     start = time.perf_counter()
@@ -505,6 +520,8 @@ def _advance(stepper: Stepper, steps: int, progress, stops=(), at_stop=None) -> 
         if bar is not None:
             bar.update(k)
         chunk = max(1, min(steps - done, int(0.2 * done / max(elapsed, 1e-9)) or 1))  # ~0.2 s a chunk
+        if until is not None and until():
+            break
     if bar is not None:
         bar.close()
     return time.perf_counter() - start
@@ -524,11 +541,13 @@ def _bead_values(G, model: DemModel, on_chain, on_node, on_source, on_exit) -> n
     """One number per bead of ``model``: its chain's, its junction's, its source's (striker and
     ghosts) or its exit's (extension beads)."""
     out = np.full(model.n_beads, np.nan)
-    for e, idx in model.chain_beads.items():
-        out[idx] = on_chain(e)
+    chains = model.chain_beads
+    start = chains.start  # a chain's beads are contiguous, the chains one after another
+    out[start[0]:start[-1]] = np.repeat(np.array([on_chain(e) for e in chains], dtype=float).reshape(-1),
+                                        np.diff(start))
     for node, i in model.node_bead.items():
         out[i] = on_node(node)
-    for i, lab in enumerate(model.labels):
+    for i, lab in model.labels.added():
         if lab[0] in ("striker", "ghost"):
             out[i] = on_source(lab[1])
         elif lab[0] == "extension":
@@ -540,47 +559,127 @@ def _estimate(G, model: DemModel, excitation: dict) -> dict:
     """The DEM's own settings (module docstring): per-bead amplitudes and the end time."""
     default = G.graph.get("bead", DEFAULT_BEAD)
     bead_e = {(u, v): d.get("bead", default) for u, v, d in G.edges(data=True)}
+    pos = dict(G.nodes(data="pos"))
     share = -1.0 / HERTZ.energy_exponent  # equal energy split: F_branch = F k^share
     typ, low, t_at, up = {}, {}, {}, {}  # per node: amplitude, detection floor, latest arrival, sources
     typ_e, low_e = {}, {}
-    for n in nx.topological_sort(G):
-        preds = list(G.predecessors(n))
+    speeds = {}  # (bead, amplitude) -> solitary-wave speed: a scene carries few distinct amplitudes
+    srcs = list(excitation)
+    bit = {s: 1 << q for q, s in enumerate(srcs)}  # a node's upstream sources: one bit a source
+    order = list(nx.topological_sort(G))
+    owners = _owners(G, model, order)
+    keep = {n for n, k in owners.items() if k.maximal}  # masks kept past their successors: see _strongest
+    left = {n: len(G.succ[n]) for n in order}  # successors still to read a node's mask
+    for n in order:
+        preds = G.pred[n]
         if n in excitation:
             typ[n] = low[n] = excitation[n].amplitude
-            t_at[n], up[n] = excitation[n].time, frozenset([n])
+            t_at[n], up[n] = excitation[n].time, bit[n]
         else:
             typ[n] = min(typ_e[p, n] for p in preds)
             low[n] = min(low_e[p, n] for p in preds)
-            t_at[n] = max(t_at[p] + _length(G, p, n) / wave_speed(bead_e[p, n], typ_e[p, n]) for p in preds)
-            up[n] = frozenset().union(*(up[p] for p in preds))
-        succ = list(G.successors(n))
+            arrive = []
+            for p in preds:
+                key = (bead_e[p, n], typ_e[p, n])
+                speed = speeds.get(key)
+                if speed is None:
+                    speed = speeds[key] = wave_speed(*key)
+                arrive.append(t_at[p] + _length(pos, p, n) / speed)
+            t_at[n] = max(arrive)
+            mask = 0
+            for p in preds:
+                mask |= up[p]
+                left[p] -= 1
+                if not left[p] and p not in keep:
+                    up[p] = _single(up[p])  # memory ~ the frontier x sources, not nodes x sources
+            up[n] = mask
+        succ = G.succ[n]
         fan = len(succ) ** share if succ else 1.0
         loss, floor = (1.0, 1.0) if n in excitation else (JUNCTION_LOSS, DETECTION_LOSS)
         for v in succ:
             typ_e[n, v] = typ[n] * fan * loss
             low_e[n, v] = low[n] * fan * floor
+    for n in order:
+        if n not in keep:
+            up[n] = _single(up[n])
     source_bead = {s: bead_e[s, next(iter(G.successors(s)))] for s in excitation}
-
-    def ceiling(bead, sources):
-        # the strongest pulse a bead can carry: all the energy of the sources upstream of it
-        if len(sources) == 1 and source_bead[next(iter(sources))] == bead:
-            return excitation[next(iter(sources))].amplitude
-        return amplitude_from_energy(bead, sum(energy(source_bead[s], excitation[s].amplitude) for s in sources))
-
-    bead_of = model.beads
+    source_energy = np.array([energy(source_bead[s], excitation[s].amplitude) for s in srcs], dtype=float)
     out = {
         "typical": _bead_values(G, model, typ_e.get, typ.get, typ.get, typ.get),
         "detect": _bead_values(G, model, low_e.get, low.get, low.get, low.get),
-        "ceiling": np.array([ceiling(bead_of[i], up[_upstream_node(lab)]) for i, lab in enumerate(model.labels)]),
+        "strongest": _strongest(model.beads.kinds, owners, up, srcs, source_bead, source_energy,
+                                {s: e.amplitude for s, e in excitation.items()}),
     }
     exits = [(x, t_at[x], typ[x]) for x, k in G.nodes(data="kind") if k == "exit"]
     out["t_end"] = _end_time(model, exits, {s: e.amplitude for s, e in excitation.items()})
     return out
 
 
-def _upstream_node(lab):
-    """The node whose upstream sources reach a bead of label ``lab`` (a chain's start node)."""
-    return lab[1][0] if lab[0] == "chain" else lab[1]
+class _Owner:
+    """Bead kinds, as bits of ``model.beads.kinds``: those of the beads a node's upstream sources set the
+    ceiling of (``own``: its junction bead, its outgoing chains' beads, the beads the DEM adds at it),
+    those its descendants own (``below``), and those it owns and no descendant does (``maximal``)."""
+
+    __slots__ = ("own", "below", "maximal")
+
+    def __init__(self):
+        self.own = self.below = self.maximal = 0
+
+
+def _owners(G, model: DemModel, order) -> dict:
+    """Per node, its :class:`_Owner`: the kinds its beads have and those no descendant's beads have."""
+    index = model.beads.index
+    start = model.chain_beads.start
+    out = {n: _Owner() for n in order}
+    for n, i in model.node_bead.items():
+        out[n].own |= 1 << int(index[i])
+    for (u, _), a, b in zip(model.chain_beads, start[:-1], start[1:]):
+        if b > a:
+            out[u].own |= 1 << int(index[a])
+    for i, lab in model.labels.added():  # strikers and ghosts at their source, extensions at their exit
+        out[lab[1]].own |= 1 << int(index[i])
+    for n in reversed(order):
+        o = out[n]
+        for v in G.succ[n]:
+            o.below |= out[v].own | out[v].below
+        o.maximal = o.own & ~o.below
+    return out
+
+
+def _single(mask: int):
+    """A node's mask reduced to what :func:`_strongest` reads of a node that is not maximal: its one
+    source's bit, or 0 for several."""
+    return mask if not mask & (mask - 1) else 0
+
+
+def _strongest(kinds, owners: dict, up: dict, srcs: list, source_bead: dict, source_energy, amplitude: dict) -> dict:
+    """Per bead kind, the strongest pulse (N) a bead of that kind can carry: all the energy of the sources
+    upstream of it in one solitary wave, or, a bead like its one source's, that source's pulse.
+
+    The upstream sources only grow downstream, so each kind's strongest pulse is at a node that owns
+    beads of it and has no descendant that does (``maximal``), or on a bead of its one source's kind:
+    only those nodes' masks are summed (exactly, :func:`math.fsum`), not every node's.
+    """
+    strongest: dict = {}
+
+    def offer(bead, value):
+        if value > strongest.get(bead, -math.inf):
+            strongest[bead] = value
+
+    width = (len(srcs) + 7) // 8
+    for n, o in owners.items():
+        mask = up[n]
+        for k, bead in enumerate(kinds):
+            if not o.own >> k & 1:
+                continue
+            if mask and not mask & (mask - 1) and source_bead[srcs[mask.bit_length() - 1]] == bead:
+                offer(bead, amplitude[srcs[mask.bit_length() - 1]])  # one source, its own bead: its pulse
+            elif o.maximal >> k & 1:
+                bits = np.unpackbits(np.frombuffer(mask.to_bytes(width, "little"), dtype=np.uint8),
+                                     bitorder="little")[:len(srcs)]
+                total = math.fsum(source_energy[bits.astype(bool)].tolist())
+                offer(bead, amplitude_from_energy(bead, total))
+    return strongest
 
 
 def _from_analytic(G, model: DemModel, analytic) -> dict:
@@ -598,11 +697,13 @@ def _from_analytic(G, model: DemModel, analytic) -> dict:
             f"expected= must be the analytic result of this scene (propagate(G) with the same excitation); "
             f"it has no entry {exc}"
         ) from None
-    return {"typical": amp, "detect": amp, "ceiling": amp, "t_end": _end_time(model, exits, incident)}
+    kinds, index = model.beads.kinds, model.beads.index
+    strongest = {b: float(np.max(amp[index == k])) for k, b in enumerate(kinds) if np.any(index == k)}
+    return {"typical": amp, "detect": amp, "strongest": strongest, "t_end": _end_time(model, exits, incident)}
 
 
-def _length(G, u, v) -> float:
-    (xu, yu), (xv, yv) = G.nodes[u]["pos"], G.nodes[v]["pos"]
+def _length(pos, u, v) -> float:
+    (xu, yu), (xv, yv) = pos[u], pos[v]
     return math.hypot(xv - xu, yv - yu)
 
 
@@ -627,9 +728,10 @@ def _end_time(model: DemModel, exits, incident) -> float:
         if model.settings["exit"] == "extend":
             t += model.settings["extension_beads"] * bead_of[i].diameter / wave_speed(bead_of[i], amp)
         worst = max(worst, 1.1 * t + 3 * pulse_duration(bead_of[i], amp))
-    n_ghost = sum(1 for lab in model.labels if lab[0] == "ghost")
+    ghosts = [lab for _, lab in model.labels.added() if lab[0] == "ghost"]
+    n_ghost = len(ghosts)
     if n_ghost:
-        src = next(lab[1] for lab in model.labels if lab[0] == "ghost")
+        src = ghosts[0][1]
         i = model.node_bead[src]
         # an injected wave starts on ghost beads upstream of its source
         speed = wave_speed(bead_of[i], incident[src])

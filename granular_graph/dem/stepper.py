@@ -98,7 +98,9 @@ class Stepper:
         disp, vel, self.law, self.contacts, self.walls, self.channels = model.kernel_arrays()
         n, dim = disp.shape
         disp, vel = disp.copy(), vel.copy()  # the model keeps its initial state
-        force, absf, dforce = np.zeros((n, dim)), np.zeros((n, dim)), np.zeros((n, dim))
+        damped = self.law is not None and self.law.damping != kernels.ELASTIC
+        # the damping part of the forces: none (an empty array) for an elastic law
+        force, absf, dforce = np.zeros((n, dim)), np.zeros((n, dim)), np.zeros((n if damped else 0, dim))
         kernels.forces(disp, vel, self.law, self.contacts, self.walls, self.channels, force, absf, dforce)
         # Awake: every bead that moves, is displaced or feels a force at the start; the
         # kernels wake the others as contacts close.
@@ -108,8 +110,7 @@ class Stepper:
                                    force, absf, awake, dforce)
         thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (n,))
         self.trackers = kernels.Trackers(np.ascontiguousarray(thr**2), np.zeros(n, np.int8), np.zeros(n),
-                                         np.full(n, np.nan), np.zeros(n), np.full(n, -1.0), np.zeros(n),
-                                         np.zeros(n))
+                                         np.full(n, np.nan), np.zeros(n), np.full(n, -1.0), np.zeros(n))
         self._order = None
         ptr = np.array([0, len(self.contacts.i)], np.int64)
         if n >= PARALLEL_BEADS and len(self.contacts.i):
