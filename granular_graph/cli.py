@@ -158,6 +158,10 @@ def _dem_options(q, *, out: bool):
     q.add_argument("--probes", default="exits", metavar="exits|all|NODE,NODE...",
                    help="the beads whose particle force is recorded (in --out's file): the exits (default), every "
                         "bead, or the junction beads named")
+    q.add_argument("--until", choices=("end", "exits"), default="end",
+                   help="run to the end time (default), or stop once every exit's leading pulse is recorded")
+    q.add_argument("--freeze", type=float, metavar="RTOL",
+                   help="put quiet beads behind the front back to sleep (e.g. 1e-6; off by default; docs/guide.md)")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     q.add_argument("--force", action="store_true",
                    help="run even above the DEM's bead-step budget (simulate's max_bead_steps, 1e10 by default)")
@@ -186,7 +190,7 @@ def _simulate_args(args) -> dict:
     return {"mode": args.mode, "integrator": args.integrator, "dt": args.dt, "source": args.source,
             "exit": args.exit, "striker_velocity": args.striker_velocity, "amplitude": args.amplitude,
             "max_bead_steps": None if args.force else DEFAULT_MAX_BEAD_STEPS, "on_estimate": _announce,
-            "t_end": args.t_end, "probes": probes}
+            "t_end": args.t_end, "probes": probes, "until": args.until, "freeze": args.freeze}
 
 
 def format_dem(G: nx.DiGraph, result) -> str:

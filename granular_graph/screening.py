@@ -465,7 +465,8 @@ def _objectives(objective) -> list:
 
 def _limit_threads() -> None:
     """One thread per worker: for libraries imported from now on (environment) and for
-    numba if it is loaded already (its kernels here are serial, but a user's need not be)."""
+    numba if it is loaded already (the DEM runs scenes of PARALLEL_BEADS beads or more on
+    numba's threads, and so may a user's kernels)."""
     import sys
 
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):

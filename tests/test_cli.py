@@ -239,3 +239,15 @@ def test_dem_takes_an_end_time_and_the_probes_to_record(capsys, tmp_path):
     assert "probe 'nowhere' is not a node of the scene" in capsys.readouterr().err
     assert main(["dem", "examples/paper_n4.toml", "--mode", "2d", "--t-end", "-1"]) == 2
     assert "t_end must be a finite number > 0" in capsys.readouterr().err
+
+
+def test_dem_stops_at_the_exits_and_freezes_quiet_beads_on_request(capsys):
+    assert main(["dem", "examples/corner_explicit.toml", "--mode", "2d", "--json"]) == 0
+    full = json.loads(capsys.readouterr().out)
+    assert main(["dem", "examples/corner_explicit.toml", "--mode", "2d", "--until", "exits", "--freeze", "1e-6",
+                 "--json"]) == 0
+    short = json.loads(capsys.readouterr().out)
+    assert short["steps"] <= full["steps"]
+    assert [e["amplitude"] for e in short["exits"]] == [e["amplitude"] for e in full["exits"]]
+    assert main(["dem", "examples/corner_explicit.toml", "--mode", "2d", "--freeze", "2"]) == 2
+    assert "freeze must be a relative tolerance" in capsys.readouterr().err
