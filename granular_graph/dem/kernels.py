@@ -3,14 +3,16 @@ r"""Numba kernels on flat arrays: the contact law, the seed's particle force, in
 Contract
 --------
 Pure functions of numpy arrays and named tuples of them (no networkx, no sympy,
-no Python objects), float64, serial, no fastmath.  The state is the beads'
+no Python objects), float64, no fastmath (but for the reassociated sum of the damping
+work); velocity Verlet of a large scene runs on numba's threads (``_verlet``) with the
+result of the serial run, bit for bit.  The state is the beads'
 **displacements** u from their reference positions (the seed's u_i) and
 velocities: overlaps of micrometres are then computed from numbers of their own
 size, not as differences of positions of metres, which keeps them exact to
 ~1e-16 relative whatever the network's extent.
 
-The arrays travel in six named bundles (namedtuples, which numba passes as
-typed structs: no per-call cost), built by
+The arrays travel in named bundles (namedtuples, which numba passes as
+typed structs), built by
 :class:`~granular_graph.dem.stepper.Stepper` from a
 :class:`~granular_graph.dem.geometry.DemModel`:
 
@@ -33,7 +35,9 @@ typed structs: no per-call cost), built by
   in 2d ``+-l``, both touching at rest and evaluated from one projection
   ``l . u``;
 * :class:`Trackers` and :class:`Records`: the leading-pulse trackers and the
-  probe / energy outputs of :func:`run`.
+  probe / energy outputs of :func:`run`;
+* :class:`Blocks`: the blocks of BLOCK beads and contacts velocity Verlet runs over
+  (those the pulse has reached), the contacts' colours, the bead-to-contact map.
 
 The contact law
     Every contact, wall and channel force and every stored energy comes from
@@ -95,7 +99,7 @@ Channels.__doc__ = ("Every bead's channel: in-plane lateral unit vector (n, 2), 
                     "damping g (n,).")
 Trackers = namedtuple("Trackers", "thr2 state peak2 tpeak left2 right2 prev2")
 Trackers.__doc__ = """Leading-pulse trackers, per bead: squared threshold, state (int8), squared peak and its
-time, squared samples before / after the peak and the previous one, current squared F_i."""
+time, squared samples before / after the peak, and the latest one (F_i^2 of a bead still tracked)."""
 Records = namedtuple("Records", "probes probe_stride probe_out probe_count energy_stride energy_out energy_count "
                                 "dissipated")
 Records.__doc__ = """Outputs of run(): probe beads (int64), stride (steps; 0 = none), output rows and their
