@@ -158,4 +158,4 @@ def test_the_performance_report_section_formats_every_figure():
                       "setup_cpu": 0.01, "model_bytes": 1.6e5, "stepper_bytes": 1.7e5}],
            "big": None}
     text = summary(res)
-    assert "10.00x" in text and "1.80x" in text and "2.00x" in text and "| 1,000 |" in text
+    assert "10.00x" in text and "1.80x" in text and "2.00x" in text and "| 1,000 |" in text and "| 170 |" in text

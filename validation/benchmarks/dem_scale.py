@@ -158,7 +158,7 @@ def measure(rows: int, run: bool) -> dict:
     if run:
         estimates = []
         t = time.perf_counter()
-        r = simulate(G, mode="2d", max_bead_steps=None, probes="exits", on_estimate=estimates.append)
+        r = simulate(G, mode="2d", max_bead_steps=None, probes="exits", until="exits", on_estimate=estimates.append)
         out["run_total"] = time.perf_counter() - t
         out["run_wall"] = r.wall_time_s
         out["run_steps"] = r.steps

@@ -16,9 +16,9 @@ process, one after the other:
   ``simulate_many`` call;
 * ``dem_freeze.py``: quiet beads frozen (``freeze=1e-6``) against the full run;
 * ``dem_scale.py``: graph, validate, build_model and setup against bead count (honeycombs, 2d), and
-  memory per bead; the full 1e6-bead run (``--run``) takes tens of minutes: its figures come from
-  ``validation/dem_performance/honeycomb_1e6.json``, written by ``dem_scale.py --run`` with the
-  command and the date in it.
+  memory per bead; the full 1e6-bead run takes an hour or more: its figures come from
+  ``validation/dem_performance/honeycomb_1e6.json`` (or ``honeycomb_1e6_partial.json``, a run
+  stopped before its exits), written by ``big_run.py`` with the command and the date in it.
 
 Wall times on a 2-core machine that other work may share: the load average is printed with them.
 """
@@ -34,6 +34,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 BIG = HERE / "honeycomb_1e6.json"
+PARTIAL = HERE / "honeycomb_1e6_partial.json"  # a run stopped by hand before its exits
+SMALLER = HERE / "honeycomb_100000.json"
 
 
 def run(quick: bool = False) -> dict:
@@ -82,8 +84,12 @@ def run(quick: bool = False) -> dict:
     out["scale"] = []
     for s in sizes:
         m = dem_scale.measure(dem_scale.rows_for(s), run=False)
-        out["scale"].append({k: v for k, v in m.items() if np.isscalar(v)})
+        row = {k: v for k, v in m.items() if np.isscalar(v)}
+        row["stepper_bytes"] = sum(m["stepper_bytes"].values())  # its bundles' own arrays (not the model's)
+        out["scale"].append(row)
     out["big"] = json.loads(BIG.read_text()) if BIG.exists() else None
+    out["big_partial"] = json.loads(PARTIAL.read_text()) if PARTIAL.exists() and not BIG.exists() else None
+    out["smaller"] = json.loads(SMALLER.read_text()) if SMALLER.exists() else None
     return out
 
 
@@ -114,11 +120,32 @@ def summary(res: dict) -> str:
         lines.append(f"| {name} | {r['beads']} | {r['frozen']} | {r['leading_max_rel']:.1e} | {r['traces_max_rel']:.1e} "
                      f"| {r['wall_full_s']:.2f} | {r['wall_frozen_s']:.2f} |")
     lines += ["", "From graph to model (2d honeycombs, 24 columns, CPU s; memory of the model and the stepper's arrays):",
-              "", "| beads | graph | validate | build_model | setup | model + stepper B/bead |", "|---|---|---|---|---|---|"]
+              "", "| beads | graph | validate | build_model | setup | model B/bead | stepper's own B/bead |",
+              "|---|---|---|---|---|---|---|"]
     for s in res["scale"]:
-        per = (s.get("model_bytes", 0) + s.get("stepper_bytes", 0)) / max(1, s["beads"])
+        per = lambda key: s.get(key, 0) / max(1, s["beads"])  # noqa: E731
         lines.append(f"| {s['beads']:,} | {s.get('graph_cpu', s.get('graph', 0)):.3f} | {s.get('validate_cpu', 0):.3f} | "
-                     f"{s.get('build_model_cpu', 0):.3f} | {s.get('setup_cpu', 0):.3f} | {per:.0f} |")
+                     f"{s.get('build_model_cpu', 0):.3f} | {s.get('setup_cpu', 0):.3f} | {per('model_bytes'):.0f} | "
+                     f"{per('stepper_bytes'):.0f} |")
+    for big in (res.get("smaller"),):
+        if big:
+            lines += ["", f"A {big['beads']:,}-bead honeycomb to its exits (`{big.get('command', '')}`, "
+                      f"{big.get('date', '')}): {big['steps']:,} steps (the end-time estimate: {big['planned_steps']:,}), "
+                      f"run {big['run_wall_s']:.0f} s wall ({big['ns_per_bead_step']:.2f} ns per bead-step, every bead "
+                      f"counted), graph {big['graph_s']:.1f} s and build + setup {big['build_and_setup_s']:.1f} s "
+                      f"({100 * big['build_over_run']:.2f} % of the run), peak RSS {big['peak_rss_mb']:.0f} MB, "
+                      f"{big['exits_with_pulse']} of {big['exits']} exits reached."]
+    part = res.get("big_partial")
+    if part:
+        rest = part["steps_needed_estimate"] - part["steps_done"]
+        lines += ["", f"The 1e6-bead run ({part['beads']:,} beads, `{part['command']}`, {part['date']}) was "
+                  f"{part['status']}: {part['steps_done']:,} of at least {part['steps_needed_estimate']:,} steps in "
+                  f"{part['run_wall_s']:.0f} s ({part['wall_ns_per_bead_step_so_far']:.1f} ns per bead-step on "
+                  f"{part['threads']} threads, {part['load']}); at least {rest:,} steps were left. Graph, validate, build, "
+                  f"setup and compilation took {part['graph_build_setup_compile_s']:.0f} s in all, "
+                  f"{100 * part['graph_build_setup_compile_s'] / part['run_wall_s']:.1f} % of the part run. "
+                  f"Peak RSS {part['rss_mb']:.0f} MB ({part['rss_bytes_per_bead']:.0f} B a bead, the networkx "
+                  f"graph and the interpreter included). Basis of the step count: {part['steps_needed_basis']}."]
     big = res.get("big")
     if big:
         lines += ["", f"The 1e6-bead run (`{big.get('command', '')}`, {big.get('date', '')}): {big['beads']:,} beads, "
