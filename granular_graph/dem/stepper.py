@@ -28,9 +28,10 @@ from . import kernels
 __all__ = ["Stepper", "INTEGRATORS", "PARALLEL_BEADS"]
 
 #: Scenes of at least this many beads store their contacts by colour and run velocity Verlet on
-#: numba's threads (``numba.set_num_threads``; validation/benchmarks/dem_parallel.py measured the
-#: crossover); smaller ones run serially, where starting the threads every step costs more than
-#: they save.
+#: numba's threads (``numba.set_num_threads``); smaller ones run serially, where starting the
+#: threads every step would cost more than they save.  A chosen value: 1e5 awake beads run 1.87x
+#: (2d) and 1.97x (3d) faster on 2 threads; validation/benchmarks/dem_parallel.py measures the
+#: speedup against size.
 PARALLEL_BEADS = 20_000
 
 INTEGRATORS = {"verlet": kernels.VERLET, "rk4": kernels.RK4}
