@@ -107,6 +107,7 @@ counter (int64[1]); the same for the total energy; the work dissipated so far (f
 
 # Leading-pulse tracker states.
 _WAITING, _RISING, _DONE = 0, 1, 2
+DONE = _DONE  # a tracker whose leading pulse is recorded (Stepper.recorded)
 
 
 def law_bundle(law) -> Law:
@@ -173,6 +174,15 @@ def contact_energy(law, k, delta):
     return _ENERGY_FACTOR * k * delta * delta * np.sqrt(delta)
 
 
+@njit(inline="always")
+def _overlap(q, c0, r):
+    """``(d, delta)`` of a contact from ``q = e . (2 s + e)`` (Contacts): the centre distance
+    ``d = sqrt(r^2 - c0 + q)`` and the overlap ``delta = (c0 - q) / (r + d)`` (= r - d, computed
+    without subtracting two metre-sized numbers, so exactly as small as it is)."""
+    d = np.sqrt(r * r - c0 + q)
+    return d, (c0 - q) / (r + d)
+
+
 # ---------------------------------------------------------------------------------------------
 # Forces.  Every loop returns the power its damping absorbs (sum of F_d * rate, W) and, with a
 # damped law, adds the damping part of every force to ``dforce`` (the exact work bookkeeping of
@@ -217,8 +227,7 @@ def _contacts3(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_
             q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey) + ez * (2.0 * sz + ez)
             if q < c0[c]:
                 r = cr[c]
-                d = np.sqrt(r * r - c0[c] + q)
-                delta = (c0[c] - q) / (r + d)  # = r - d, exactly as small as it is
+                d, delta = _overlap(q, c0[c], r)
                 # (the elastic law reads no rate: not computed, so the elastic loop is the old one)
                 rate = -((sx + ex) * (vel[j, 0] - vel[i, 0]) + (sy + ey) * (vel[j, 1] - vel[i, 1])
                          + (sz + ez) * (vel[j, 2] - vel[i, 2])) / d if damped else 0.0
@@ -279,8 +288,7 @@ def _contacts2(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_
             q = ex * (2.0 * sx + ex) + ey * (2.0 * sy + ey)
             if q < c0[c]:
                 r = cr[c]
-                d = np.sqrt(r * r - c0[c] + q)
-                delta = (c0[c] - q) / (r + d)
+                d, delta = _overlap(q, c0[c], r)
                 rate = -((sx + ex) * (vel[j, 0] - vel[i, 0]) + (sy + ey) * (vel[j, 1] - vel[i, 1])) / d if damped else 0.0
                 f, fd = contact_force(law, ck[c], cg[c], delta, rate)
                 s = f / d
@@ -516,7 +524,7 @@ def energy(u, vel, mass, law, contacts, walls, channels):
             e_a = u[j, a] - u[i, a]
             q += e_a * (2.0 * cs[c, a] + e_a)
         if q < c0[c]:
-            delta = (c0[c] - q) / (cr[c] + np.sqrt(cr[c] * cr[c] - c0[c] + q))
+            delta = _overlap(q, c0[c], cr[c])[1]
             e += contact_energy(law, ck[c], delta)
     for w in range(wb.shape[0]):
         b = wb[w]
@@ -559,8 +567,8 @@ def _record(g, beads, law, contacts, walls, channels, records):
 
 @njit(cache=True, error_model="numpy")
 def _trackers(absf, awake, trackers, t, bead_on, b0, b1):
-    """Advance the leading-pulse trackers of beads lo..hi-1 by one sample at time t.  Sleeping beads
-    feel nothing."""
+    """Advance the leading-pulse trackers of the beads in the switched-on blocks b0..b1-1 by one
+    sample at time t.  Sleeping beads feel nothing."""
     thr2, state, peak2, tpeak, left2, right2, prev2 = trackers
     dim = absf.shape[1]
     n = absf.shape[0]
@@ -715,7 +723,7 @@ def freeze(beads, contacts, channels, trackers, blk, quiet, v2_tol, delta_tol, h
                     for a in range(dim):
                         e_a = u[cj[c], a] - u[ci[c], a]
                         qq += e_a * (2.0 * cs[c, a] + e_a)
-                    if qq < c0[c] and (c0[c] - qq) / (cr[c] + np.sqrt(cr[c] * cr[c] - c0[c] + qq)) >= delta_tol:
+                    if qq < c0[c] and _overlap(qq, c0[c], cr[c])[1] >= delta_tol:
                         calm = False
                         break
             if not calm:

@@ -88,6 +88,7 @@ import networkx as nx
 import numpy as np
 
 from .. import checks
+from ..network import exits as exit_nodes
 from ..contact import HERTZ, ContactLaw, as_damping
 from ..errors import ContactLawError, DemOptionError, GranularGraphError, RunCostError
 from ..excitation import resolve_excitation
@@ -298,6 +299,8 @@ def simulate(
     >>> bool(abs(f[10:].mean() / 48.7 - 1) < 0.03)
     True
     """
+    if until not in ("end", "exits"):
+        raise DemOptionError(f"until must be 'end' or 'exits', got {until!r}")
     options = _checked_options(mode=mode, integrator=integrator, dt=dt, t_end=t_end,
                                striker_velocity=striker_velocity, amplitude=amplitude, source=source, exit=exit,
                                wall=wall, sensor=sensor, extension_beads=extension_beads,
@@ -313,12 +316,10 @@ def simulate(
                       probe_capacity=run.steps // run.probe_stride if len(run.probe_beads) else 0,
                       energy_stride=run.energy_stride, energy_capacity=run.steps // run.energy_stride + 1,
                       freeze=run.freeze)
-    if until not in ("end", "exits"):
-        raise DemOptionError(f"until must be 'end' or 'exits', got {until!r}")
     stop = None
     if until == "exits":
-        exits = np.array([run.model.node_bead[x] for x in G if G.out_degree(x) == 0], np.int64)
-        stop = lambda: bool(np.all(stepper.trackers.state[exits] == 2))  # noqa: E731  (kernels._DONE)
+        ends = [run.model.node_bead[x] for x in exit_nodes(G)]
+        stop = lambda: bool(np.all(stepper.recorded()[ends]))  # noqa: E731
     wall_time = _advance(stepper, run.steps, progress, until=stop)
     peak, tpeak = stepper.leading_peaks()
     probe_t, probe_force = stepper.probe_history()

@@ -221,6 +221,10 @@ class Stepper:
             out = back
         return out
 
+    def recorded(self) -> np.ndarray:
+        """Per bead, whether its leading pulse is recorded (its particle force fell below half its peak)."""
+        return self.trackers.state == kernels.DONE
+
     def leading_peaks(self) -> tuple[np.ndarray, np.ndarray]:
         """Per bead, the leading pulse's peak particle force (N) and time (s), refined by a parabola
         through the samples around the peak; NaN where no pulse crossed the threshold."""

@@ -163,10 +163,7 @@ def figures(res: dict, outdir: Path) -> list[Path]:
     if len(res["scale"]) < 2:
         return []
     path = Path(outdir) / "dem_scale.png"
-    try:
-        dem_scale.figure(res["scale"], str(path))
-    except (KeyError, TypeError):  # the scale rows lack a stage (an older dem_scale): no figure
-        return []
+    dem_scale.figure(res["scale"], str(path))
     return [path]
 
 
