@@ -16,11 +16,13 @@ from __future__ import annotations
 
 import json
 import resource
+import subprocess
 import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numba
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -44,8 +46,10 @@ def main() -> None:
         est.append(e)
 
     t1 = time.perf_counter()
+    # the progress bar (stderr) shows the steps done against the end-time estimate's, which the run
+    # stops well short of: the exits' leading pulses are recorded long before that estimate
     r = simulate(G, mode="2d", max_bead_steps=None, probes="exits", until="exits", on_estimate=on_estimate,
-                 progress=False)
+                 progress=True)
     total = time.perf_counter() - t1
     setup = marks["setup_done"] - t1
     ex = [r.model.node_bead[x] for x in G if G.out_degree(x) == 0]
@@ -56,11 +60,21 @@ def main() -> None:
                exit_peak_mean=float(np.nanmean(r.peak_force[ex])),
                peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                build_over_run=(t_graph + setup) / r.wall_time_s,
-               command=f"python validation/dem_performance/big_run.py {target:g}",
+               command=f"python validation/dem_performance/big_run.py {target:g}", commit=_commit(),
+               threads=numba.get_num_threads(),
                date=datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
     print(json.dumps(out, indent=1))
     name = "1e6" if target == 1e6 else f"{int(target)}"
     (HERE / f"honeycomb_{name}.json").write_text(json.dumps(out, indent=1) + "\n")
+
+
+def _commit() -> str | None:
+    """The repository's commit the run measured (None outside a git checkout)."""
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
 
 
 if __name__ == "__main__":
