@@ -11,6 +11,7 @@ import numba
 import numpy as np
 import pytest
 
+from granular_graph.contact import HERTZ
 from granular_graph.dem import Stepper, build_model, kernels, simulate
 from granular_graph.dem import stepper as stepper_module
 from granular_graph.topologies import chain, paper_network
@@ -72,6 +73,52 @@ def test_overlaps_come_back_in_the_model_contact_order_when_coloured(monkeypatch
     monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 10)
     coloured = Stepper(m, 2e-8).step(3000)
     assert np.max(np.abs(coloured.overlaps() - plain.overlaps())) <= 1e-12 * np.max(plain.overlaps())
+
+
+def _state(st):
+    peak, t = st.leading_peaks()
+    return [st.disp, st.vel, st.force, peak, t, np.array([st.dissipated, st.energy()])]
+
+
+@pytest.mark.parametrize("mode, damping, parallel", [("2d", None, False), ("3d", None, False),
+                                                     ("3d", ("tsuji", 0.85), False), ("2d", ("tsuji", 0.9), True)])
+def test_steps_in_one_call_give_the_state_of_steps_one_at_a_time(monkeypatch, mode, damping, parallel):
+    # Within one call the kernel runs a step's second half kick, the trackers and the next step's first
+    # half kick as one pass; a call of one step never does.  The same arithmetic: bit for bit.
+    if parallel:
+        monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 1)  # coloured, on the threads
+    law = HERTZ if damping is None else HERTZ.with_damping(damping)
+    m = build_model(paper_network(2, branch_beads=6), mode=mode, law=law)
+    fused = Stepper(m, 2e-8).step(4000)
+    single = Stepper(m, 2e-8)
+    for _ in range(4000):
+        single.step(1)
+    assert fused.steps == single.steps == 4000
+    assert float(np.max(fused.particle_force())) > 1.0  # the pulse is in the network
+    for a, b in zip(_state(fused), _state(single)):
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_a_large_model_keeps_its_contacts_by_colour_and_its_stepper_runs_on_them(monkeypatch):
+    G = paper_network(3, branch_beads=6)
+    monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 10**9)
+    plain = build_model(G, mode="2d")  # built below the threshold: pairs in index order
+    monkeypatch.setattr(stepper_module, "PARALLEL_BEADS", 10)
+    grouped = build_model(G, mode="2d")
+    order, ptr = kernels.colour_order(plain.n_beads, plain.contact_i, plain.contact_j)
+    assert np.array_equal(grouped.contact_i, plain.contact_i[order])
+    assert np.array_equal(grouped.contact_k, plain.contact_k[order])
+    assert np.array_equal(grouped.contact_touch, plain.contact_touch[order])
+    again, _ = kernels.colour_order(grouped.n_beads, grouped.contact_i, grouped.contact_j)
+    assert np.array_equal(again, np.arange(len(again)))  # grouped contacts keep their order
+    st_plain, st_grouped = Stepper(plain, 2e-8), Stepper(grouped, 2e-8)
+    assert st_grouped.contacts.i is grouped.contact_i  # no copy of the model's arrays
+    assert st_plain.contacts.i is not plain.contact_i  # a sorted copy
+    st_plain.step(3000)
+    st_grouped.step(3000)
+    for a, b in zip(_state(st_plain), _state(st_grouped)):
+        assert np.array_equal(a, b, equal_nan=True)
+    assert np.array_equal(st_plain.overlaps()[order], st_grouped.overlaps())
 
 
 def test_beads_far_from_the_pulse_stay_asleep_and_cost_no_block():
@@ -155,7 +202,8 @@ def test_the_performance_report_section_formats_every_figure():
            "freeze": {"chain": {"beads": 10, "frozen": 3, "leading_max_rel": 0.0, "traces_max_rel": 1e-9,
                                 "wall_full_s": 1.0, "wall_frozen_s": 0.5}},
            "scale": [{"beads": 1000, "graph_cpu": 0.01, "validate_cpu": 0.01, "build_model_cpu": 0.01,
-                      "setup_cpu": 0.01, "model_bytes": 1.6e5, "stepper_bytes": 1.7e5}],
+                      "setup_cpu": 0.01, "model_bytes": 1.6e5, "stepper_bytes": 1.7e5,
+                      "resident_bytes": 2.9e5}],
            "big": None}
     text = summary(res)
-    assert "10.00x" in text and "1.80x" in text and "2.00x" in text and "| 1,000 |" in text and "| 170 |" in text
+    assert "10.00x" in text and "1.80x" in text and "2.00x" in text and "| 1,000 |" in text and "| 170 | 290 |" in text

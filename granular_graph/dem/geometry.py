@@ -51,6 +51,8 @@ from ..errors import DemOptionError, ExcitationError, GeometryError, GranularGra
 from ..excitation import MAX_SOUND_SPEED_FRACTION, bar_sound_speed, hertz_amplitude_limit, resolve_source, striker_velocity_for
 from ..materials import MATERIALS, VEROCLEAR, Bead, Material, get_material
 from ..network import NODE_KINDS, OVERLAP_RTOL, check_excitation, check_overlaps, describe_bead, validated_layout
+from . import kernels
+from . import stepper as _stepper
 from .kernels import Channels, Contacts, Walls, law_bundle
 from .wave import CONTACT_TIME_FACTOR, contact_time, discrete_wave_profile
 
@@ -144,6 +146,9 @@ class DemModel:
     mass, radius : ndarray, shape (n,)
         (``radius``: a property, from the bead kinds.)
     contact_i, contact_j : ndarray of int64, shape (m,)
+        Every pair in contact once, i < j, sorted by i then j; in a scene of at least
+        :data:`~granular_graph.dem.stepper.PARALLEL_BEADS` beads grouped by colour instead (no two
+        pairs of a colour share a bead; by i then j within a colour), the order its stepper runs them in.
     contact_k : ndarray, shape (m,)
         Hertz stiffness K_ij (F = K delta^(3/2)).
     contact_r : ndarray, shape (m,)
@@ -689,6 +694,10 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chains, c
     key = np.unique(np.concatenate([topo[:, 0] * n + topo[:, 1], near[:, 0] * n + near[:, 1]]))
     ci, cj = key // n, key % n
     del key, topo, near, ni, nj, gap
+    if n >= _stepper.PARALLEL_BEADS:
+        # a scene the stepper runs on threads keeps its contacts grouped by colour (kernels' notes), so
+        # that the stepper runs on these arrays instead of a sorted copy of each (about 40 B a bead)
+        ci, cj = (a[kernels.colour_order(n, ci, cj)[0]] for a in (ci, cj))
     cr = radius[ci] + radius[cj]
     sep = pos[cj] - pos[ci]
     dist = np.linalg.norm(sep, axis=1)

@@ -586,44 +586,50 @@ def _record(g, beads, law, contacts, walls, channels, records):
         energy_count[0] += 1
 
 
+@njit(inline="always")
+def _track_block(absf, awake, trackers, t, q):
+    """Advance the leading-pulse trackers of bead block q by one sample at time t (sleeping beads
+    and beads whose leading pulse is recorded are left as they are)."""
+    thr2, state, peak2, tpeak, left2, right2, prev2 = trackers
+    dim = absf.shape[1]
+    n = absf.shape[0]
+    for ii in range(q * BLOCK, min(n, (q + 1) * BLOCK)):
+        i = np.uint64(ii)
+        s = state[i]
+        if awake[i] == 0 or s == _DONE:
+            continue  # asleep, or its leading pulse is recorded
+        x = 0.0
+        for a in range(dim):
+            x += absf[i, a] * absf[i, a]
+        x *= 0.25
+        if s == _WAITING:
+            if x > thr2[i]:
+                state[i] = _RISING
+                peak2[i] = x
+                tpeak[i] = t
+                left2[i] = prev2[i]
+                right2[i] = -1.0
+        elif s == _RISING:
+            if x > peak2[i]:
+                left2[i] = prev2[i]
+                peak2[i] = x
+                tpeak[i] = t
+                right2[i] = -1.0
+            else:
+                if right2[i] < 0.0:
+                    right2[i] = x
+                if x < 0.25 * peak2[i]:  # below half the peak force: the pulse has passed
+                    state[i] = _DONE
+        prev2[i] = x
+
+
 @njit(cache=True, error_model="numpy")
 def _trackers(absf, awake, trackers, t, bead_on, b0, b1):
     """Advance the leading-pulse trackers of the beads in the switched-on blocks b0..b1-1 by one
     sample at time t.  Sleeping beads feel nothing."""
-    thr2, state, peak2, tpeak, left2, right2, prev2 = trackers
-    dim = absf.shape[1]
-    n = absf.shape[0]
     for q in range(b0, b1):
-        if bead_on[q] == 0:
-            continue
-        for ii in range(q * BLOCK, min(n, (q + 1) * BLOCK)):
-            i = np.uint64(ii)
-            s = state[i]
-            if awake[i] == 0 or s == _DONE:
-                continue  # asleep, or its leading pulse is recorded
-            x = 0.0
-            for a in range(dim):
-                x += absf[i, a] * absf[i, a]
-            x *= 0.25
-            if s == _WAITING:
-                if x > thr2[i]:
-                    state[i] = _RISING
-                    peak2[i] = x
-                    tpeak[i] = t
-                    left2[i] = prev2[i]
-                    right2[i] = -1.0
-            elif s == _RISING:
-                if x > peak2[i]:
-                    left2[i] = prev2[i]
-                    peak2[i] = x
-                    tpeak[i] = t
-                    right2[i] = -1.0
-                else:
-                    if right2[i] < 0.0:
-                        right2[i] = x
-                    if x < 0.25 * peak2[i]:  # below half the peak force: the pulse has passed
-                        state[i] = _DONE
-            prev2[i] = x
+        if bead_on[q] != 0:
+            _track_block(absf, awake, trackers, t, q)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -697,6 +703,18 @@ def contact_colours(n, ci, cj):
         used[ci[c]] |= 1 << k
         used[cj[c]] |= 1 << k
     return colour
+
+
+def colour_order(n: int, ci: np.ndarray, cj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The contacts (pairs ci, cj of n beads) grouped by colour (:func:`contact_colours`): the stable
+    order that groups them, and the colours' boundaries ptr (colour k: positions ptr[k]:ptr[k+1] of
+    the grouped list).  Contacts already grouped come back in their own order: the colouring of a
+    grouped list gives every contact its colour again."""
+    colour = contact_colours(n, ci, cj)
+    order = np.argsort(colour, kind="stable")
+    ptr = np.zeros(int(colour.max()) + 2 if len(colour) else 2, np.int64)
+    np.cumsum(np.bincount(colour, minlength=len(ptr) - 1), out=ptr[1:])
+    return order, ptr
 
 
 @njit(cache=True, error_model="numpy")
@@ -792,6 +810,33 @@ def _kick_work(df, vf, hm, ff, lo, hi):
     return w
 
 
+@njit(inline="always")
+def _kick_block(vf, ff, df, hm, damped, lo, hi):
+    """Components lo..hi-1: a half kick; returns its work (damped laws, else 0)."""
+    w = _kick_work(df, vf, hm, ff, lo, hi) if damped else 0.0
+    for kk in range(lo, hi):
+        k = np.uint64(kk)
+        vf[k] += hm[k] * ff[k]
+    return w
+
+
+@njit(inline="always")
+def _kick_drift_block(pf, vf, ff, af, df, hm, dt, damped, lo, hi):
+    """Components lo..hi-1: the first half kick, the drift, the force accumulators cleared; returns the
+    kick's work (damped laws, else 0)."""
+    w = _kick_work(df, vf, hm, ff, lo, hi) if damped else 0.0
+    for kk in range(lo, hi):
+        k = np.uint64(kk)
+        vf[k] += hm[k] * ff[k]
+        pf[k] += dt * vf[k]
+        ff[k] = 0.0
+        af[k] = 0.0
+    if damped:
+        for kk in range(lo, hi):
+            df[np.uint64(kk)] = 0.0
+    return w
+
+
 @njit(cache=True, error_model="numpy")
 def _kick_drift(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, b0, b1):
     """Bead blocks b0..b1-1 switched on: first half kick, drift, accumulators cleared (flat loops over
@@ -799,21 +844,9 @@ def _kick_drift(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, b0, b1):
     nd = pf.shape[0]
     w = 0.0
     for q in range(b0, b1):
-        if bead_on[q] == 0:
-            continue
-        lo = q * BLOCK * dim
-        hi = min(nd, lo + BLOCK * dim)
-        if damped:
-            w += _kick_work(df, vf, hm, ff, lo, hi)
-        for kk in range(lo, hi):
-            k = np.uint64(kk)
-            vf[k] += hm[k] * ff[k]
-            pf[k] += dt * vf[k]
-            ff[k] = 0.0
-            af[k] = 0.0
-        if damped:
-            for kk in range(lo, hi):
-                df[np.uint64(kk)] = 0.0
+        if bead_on[q] != 0:
+            lo = q * BLOCK * dim
+            w += _kick_drift_block(pf, vf, ff, af, df, hm, dt, damped, lo, min(nd, lo + BLOCK * dim))
     return w
 
 
@@ -823,15 +856,37 @@ def _kick(vf, ff, df, hm, damped, dim, bead_on, b0, b1):
     nd = vf.shape[0]
     w = 0.0
     for q in range(b0, b1):
-        if bead_on[q] == 0:
-            continue
-        lo = q * BLOCK * dim
-        hi = min(nd, lo + BLOCK * dim)
-        if damped:
-            w += _kick_work(df, vf, hm, ff, lo, hi)
-        for kk in range(lo, hi):
-            k = np.uint64(kk)
-            vf[k] += hm[k] * ff[k]
+        if bead_on[q] != 0:
+            lo = q * BLOCK * dim
+            w += _kick_block(vf, ff, df, hm, damped, lo, min(nd, lo + BLOCK * dim))
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def _kick_track_drift(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, b0, b1, absf, awake, trackers, t, w2):
+    """One step's end and the next one's start in one pass over the switched-on bead blocks b0..b1-1:
+    the second half kick, the trackers' sample at time t, then the next step's first half kick,
+    drift and cleared accumulators.
+
+    Every component and every tracker sees exactly the operations, in the order, of
+    :func:`_kick`, :func:`_trackers` and :func:`_kick_drift` run one after the other (each touches
+    only its own bead's numbers), so the state is theirs bit for bit; the two kick works are summed
+    block by block as they sum them (this step's returned, the next step's added to ``w2[0]``).
+    One pass reads the velocities, forces and half-kick factors once instead of twice, and the
+    |force| sums (``absf``, the (n, dim) view of ``af``) while they are in cache: on a scene larger
+    than the cache the step streams less memory.
+    """
+    nd = pf.shape[0]
+    w = 0.0
+    wn = 0.0
+    for q in range(b0, b1):
+        if bead_on[q] != 0:
+            lo = q * BLOCK * dim
+            hi = min(nd, lo + BLOCK * dim)
+            w += _kick_block(vf, ff, df, hm, damped, lo, hi)
+            _track_block(absf, awake, trackers, t, q)
+            wn += _kick_drift_block(pf, vf, ff, af, df, hm, dt, damped, lo, hi)
+    w2[0] += wn
     return w
 
 
@@ -855,6 +910,18 @@ def _kick_par(vf, ff, df, hm, damped, dim, bead_on, nchunk):
     for t in prange(nchunk):
         a, b = _chunk(t, nchunk, 0, bead_on.shape[0])
         w[t] = _kick(vf, ff, df, hm, damped, dim, bead_on, a, b)
+    return w.sum()
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _kick_track_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, absf, awake, trackers, t, w2, nchunk):
+    w = np.zeros(nchunk)
+    wn = np.zeros((nchunk, 1))
+    for k in prange(nchunk):
+        a, b = _chunk(k, nchunk, 0, bead_on.shape[0])
+        w[k] = _kick_track_drift(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, a, b, absf, awake, trackers, t,
+                                 wn[k])
+    w2[0] += wn[:, 0].sum()
     return w.sum()
 
 
@@ -920,9 +987,17 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
     on = blk.bead_on
     nbb = on.shape[0]
     first = blk.first
+    # Between two steps of this call that record nothing, the second half kick, the trackers and the
+    # next first half kick run as one pass (_kick_track_drift, the same arithmetic); the last step and
+    # the recording ones end as the step does, so the state on exit (and at a record) is the step's.
+    fused = False  # this step's first half kick and drift done by the previous step's fused pass
+    w_next = np.zeros(1)
     for step in range(n_steps):
         t = (step0 + step + 1) * dt  # from the global step: the same time however the run is split
-        if par:
+        if fused:
+            w = w_next[0]
+            w_next[0] = 0.0
+        elif par:
             w = _kick_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, on, threads)
         else:
             w = _kick_drift(pf, vf, ff, af, df, hm, dt, damped, dim, on, 0, nbb)
@@ -948,7 +1023,16 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
                 _walls3(pos, vel, law, walls, force, absf, awake, dforce)
             else:
                 _walls2(pos, vel, law, walls, force, absf, awake, dforce)
-        if par:
+        g = step0 + step + 1
+        record = (probe_stride > 0 and g % probe_stride == 0) or (energy_stride > 0 and g % energy_stride == 0)
+        fused = not record and step < n_steps - 1
+        if fused and par:
+            w += _kick_track_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, on, absf, awake, trackers, t, w_next,
+                                       threads)
+        elif fused:
+            w += _kick_track_drift(pf, vf, ff, af, df, hm, dt, damped, dim, on, 0, nbb, absf, awake, trackers, t,
+                                   w_next)
+        elif par:
             w += _kick_par(vf, ff, df, hm, damped, dim, on, threads)
             _trackers_par(absf, awake, trackers, t, on, threads)
         else:
@@ -956,8 +1040,7 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
             _trackers(absf, awake, trackers, t, on, 0, nbb)
         if damped:
             dissipated[0] -= 0.25 * dt * w
-        g = step0 + step + 1
-        if (probe_stride > 0 and g % probe_stride == 0) or (energy_stride > 0 and g % energy_stride == 0):
+        if record:
             _record(g, beads, law, contacts, walls, channels, records)
     return t
 

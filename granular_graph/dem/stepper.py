@@ -112,16 +112,18 @@ class Stepper:
         thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (n,))
         self.trackers = kernels.Trackers(np.ascontiguousarray(thr**2), np.zeros(n, np.int8), np.zeros(n),
                                          np.full(n, np.nan), np.zeros(n), np.full(n, -1.0), np.zeros(n))
-        self._order = None
+        self._order = None  # the model's contact order -> the stepper's (None: the same)
+        self._coloured = False
         ptr = np.array([0, len(self.contacts.i)], np.int64)
         if n >= PARALLEL_BEADS and len(self.contacts.i):
             # large enough for threads: the contacts grouped by colour (kernels' notes), whatever the
-            # thread count, so that the result does not depend on it
-            colour = kernels.contact_colours(n, self.contacts.i, self.contacts.j)
-            self._order = np.argsort(colour, kind="stable")
-            self.contacts = kernels.Contacts(*(np.ascontiguousarray(a[self._order]) for a in self.contacts))
-            ptr = np.zeros(int(colour.max()) + 2, np.int64)
-            np.cumsum(np.bincount(colour, minlength=len(ptr) - 1), out=ptr[1:])
+            # thread count, so that the result does not depend on it; a model built this large has them
+            # grouped already (build_model) and is run on its own arrays
+            order, ptr = kernels.colour_order(n, self.contacts.i, self.contacts.j)
+            self._coloured = True
+            if np.any(order != np.arange(len(order))):
+                self._order = order
+                self.contacts = kernels.Contacts(*(np.ascontiguousarray(a[order]) for a in self.contacts))
         self.blocks = kernels.blocks(awake, self.contacts, ptr)
         probes = np.asarray(probes, dtype=np.int64).reshape(-1)
         self.records = kernels.Records(probes, int(probe_stride) if len(probes) else 0,
@@ -147,7 +149,7 @@ class Stepper:
     def threads(self) -> int:
         """Threads the next :meth:`step` runs on: numba's (``numba.get_num_threads()``) for a scene of at
         least :data:`PARALLEL_BEADS` beads integrated by velocity Verlet, else 1."""
-        return numba.get_num_threads() if self._order is not None and self._method == kernels.VERLET else 1
+        return numba.get_num_threads() if self._coloured and self._method == kernels.VERLET else 1
 
     def step(self, n: int = 1) -> "Stepper":
         """Advance ``n`` steps (0 compiles or loads the kernel and does nothing); returns the stepper."""

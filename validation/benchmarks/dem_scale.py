@@ -14,9 +14,11 @@ fresh process (so its peak RSS is its own), this times every stage before the ke
   :class:`~granular_graph.dem.stepper.Stepper`): a one-step run's time less ``build_model`` and the step;
 
 and counts the memory: the bytes of the :class:`~granular_graph.dem.geometry.DemModel`'s arrays and
-of the Stepper's own bundles (arrays shared with the model counted once), per bead -- ``(zeros)``: of the
+of the Stepper's own bundles, its blocks and the kernel's half-kick factors (arrays shared with the model
+counted once), per bead -- ``(zeros)``: of the
 model's bytes, the zero rows of its calloc'd arrays (``np.zeros``, written only where non-zero: initial
-displacements and velocities, the damping constants of an elastic law), which take no memory -- and the peak RSS
+displacements and velocities, the damping constants of an elastic law), which take no memory; ``in use``: the
+model less those, plus the stepper, what a run holds (the target's figure) -- and the peak RSS
 (``resource.getrusage``) of the process, the graph included.  Times are ``time.perf_counter`` wall times (single core), with
 the process times (``time.process_time``) beside them in the JSON rows and the table (``cpu``): on a
 loaded machine the wall times of one size can vary twofold.
@@ -99,14 +101,17 @@ def memory(model, stepper) -> dict:
     zero = sum(_zero_rows(arrays[k]) for k in CALLOC if k in arrays)
     node_bytes = sys.getsizeof(model.node_bead) + len(model.node_bead) * 32  # dict + a small int a node
     bundles = {name: getattr(stepper, name) for name in ("beads", "contacts", "walls", "channels", "trackers",
-                                                         "records")}
+                                                         "records", "blocks")}
     stepper_bytes = {name: _nbytes(b, seen) for name, b in bundles.items()}
+    # velocity Verlet's half-kick factor per component, which the kernel allocates for the run
+    stepper_bytes["kernel"] = stepper.beads.disp.nbytes if stepper.integrator == "verlet" else 0
     listing = {k: (str(v.dtype), list(v.shape)) for k, v in arrays.items()}
     for name, b in bundles.items():
         for f, v in zip(b._fields, b):
             if isinstance(v, np.ndarray):
                 listing[f"{name}.{f}"] = (str(v.dtype), list(v.shape))
-    return {"model": model_bytes + node_bytes, "zero": zero, "stepper": stepper_bytes, "arrays": listing}
+    return {"model": model_bytes + node_bytes, "zero": zero, "stepper": stepper_bytes, "arrays": listing,
+            "resident": model_bytes + node_bytes - zero + sum(stepper_bytes.values())}
 
 
 def measure(rows: int, run: bool) -> dict:
@@ -151,7 +156,7 @@ def measure(rows: int, run: bool) -> dict:
     out["setup_cpu"] = captured["ready"][1] - captured["built"][1]
     mem = memory(res.model, captured["stepper"])
     out["model_bytes"], out["stepper_bytes"], out["arrays"] = mem["model"], mem["stepper"], mem["arrays"]
-    out["zero_bytes"] = mem["zero"]
+    out["zero_bytes"], out["resident_bytes"] = mem["zero"], mem["resident"]
     out["contacts"] = int(len(res.model.contact_i))
     del res, captured
     out["peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -212,7 +217,7 @@ def main() -> None:
     rows = []
     print("stage times: wall s (cpu s)")
     print(f"{'beads':>9} {'chains':>7} {'graph s':>14} {'validate s':>14} {'build_model s':>14} {'setup s':>14} "
-          f"{'model B/bead':>12} {'(zeros)':>7} {'stepper B/bead':>14} {'peak RSS MB':>11}"
+          f"{'model B/bead':>12} {'(zeros)':>7} {'stepper B/bead':>14} {'in use B/bead':>13} {'peak RSS MB':>11}"
           + (f" {'run s':>9} {'build/run':>9}" if args.run else ""))
     for size in (s for s in SIZES if s <= args.max_beads):
         r_ = rows_for(size)
@@ -225,7 +230,8 @@ def main() -> None:
         line = (f"{r['beads']:>9,} {r['chains']:>7,} "
                 + " ".join(f"{r[k]:>6.3f} ({r[k + '_cpu']:>5.3f})" for k in STAGES)
                 + f" {r['model_bytes'] / n:>12.0f} {r['zero_bytes'] / n:>7.0f} "
-                f"{sum(r['stepper_bytes'].values()) / n:>14.0f} {r['peak_rss'] / 1e6:>11.0f}")
+                f"{sum(r['stepper_bytes'].values()) / n:>14.0f} {r['resident_bytes'] / n:>13.0f} "
+                f"{r['peak_rss'] / 1e6:>11.0f}")
         if "run_wall" in r:
             build = r["graph"] + r["build_model"] + r["setup"]
             line += f" {r['run_wall']:>9.1f} {build / r['run_wall']:>9.3f}"
@@ -233,7 +239,9 @@ def main() -> None:
     big = rows[-1]
     print(f"\nbytes per bead at {big['beads']:,} beads ({big['contacts'] / big['model_beads']:.3f} contacts a bead): "
           f"model {big['model_bytes'] / big['model_beads']:.0f}, stepper "
-          + ", ".join(f"{k} {v / big['model_beads']:.0f}" for k, v in big["stepper_bytes"].items()))
+          + ", ".join(f"{k} {v / big['model_beads']:.0f}" for k, v in big["stepper_bytes"].items())
+          + f"; in use (the model less its zero rows, and the stepper) {big['resident_bytes'] / big['model_beads']:.0f}"
+          f" (target <= 300)")
     print(f"peak RSS {big['peak_rss'] / 1e6:.0f} MB, of which {big['base_rss'] / 1e6:.0f} MB before the graph "
           f"(Python, numpy, numba): {(big['peak_rss'] - big['base_rss']) / big['beads']:.0f} B a bead at the peak")
     print("arrays (dtype, shape):")

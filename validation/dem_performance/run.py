@@ -85,7 +85,7 @@ def run(quick: bool = False) -> dict:
     for s in sizes:
         m = dem_scale.measure(dem_scale.rows_for(s), run=False)
         row = {k: v for k, v in m.items() if np.isscalar(v)}
-        row["stepper_bytes"] = sum(m["stepper_bytes"].values())  # its bundles' own arrays (not the model's)
+        row["stepper_bytes"] = sum(m["stepper_bytes"].values())  # its own arrays (not the model's)
         out["scale"].append(row)
     out["big"] = json.loads(BIG.read_text()) if BIG.exists() else None
     out["big_partial"] = json.loads(PARTIAL.read_text()) if PARTIAL.exists() and not BIG.exists() else None
@@ -119,14 +119,16 @@ def summary(res: dict) -> str:
     for name, r in res["freeze"].items():
         lines.append(f"| {name} | {r['beads']} | {r['frozen']} | {r['leading_max_rel']:.1e} | {r['traces_max_rel']:.1e} "
                      f"| {r['wall_full_s']:.2f} | {r['wall_frozen_s']:.2f} |")
-    lines += ["", "From graph to model (2d honeycombs, 24 columns, CPU s; memory of the model and the stepper's arrays):",
-              "", "| beads | graph | validate | build_model | setup | model B/bead | stepper's own B/bead |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["", "From graph to model (2d honeycombs, 24 columns, CPU s; memory of the model and the stepper's arrays; "
+              "in use: the model less its untouched calloc'd zeros, plus the stepper, blocks and the kernel's "
+              "half-kick factors included; target <= 300 B a bead):",
+              "", "| beads | graph | validate | build_model | setup | model B/bead | stepper's own B/bead | in use B/bead |",
+              "|---|---|---|---|---|---|---|---|"]
     for s in res["scale"]:
         per = lambda key: s.get(key, 0) / max(1, s["beads"])  # noqa: E731
         lines.append(f"| {s['beads']:,} | {s.get('graph_cpu', s.get('graph', 0)):.3f} | {s.get('validate_cpu', 0):.3f} | "
                      f"{s.get('build_model_cpu', 0):.3f} | {s.get('setup_cpu', 0):.3f} | {per('model_bytes'):.0f} | "
-                     f"{per('stepper_bytes'):.0f} |")
+                     f"{per('stepper_bytes'):.0f} | {per('resident_bytes'):.0f} |")
     for big in (res.get("smaller"),):
         if big:
             lines += ["", f"A {big['beads']:,}-bead honeycomb to its exits (`{big.get('command', '')}`, "
