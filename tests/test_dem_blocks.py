@@ -204,6 +204,9 @@ def test_the_performance_report_section_formats_every_figure():
            "scale": [{"beads": 1000, "graph_cpu": 0.01, "validate_cpu": 0.01, "build_model_cpu": 0.01,
                       "setup_cpu": 0.01, "model_bytes": 1.6e5, "stepper_bytes": 1.7e5,
                       "resident_bytes": 2.9e5}],
-           "big": None}
+           "big": None,
+           "profile": {"chain": {"kick + drift": 1.0, "contacts": 4.0, "channels": 1.0, "walls": 0.0, "kick": 1.0,
+                                 "trackers": 1.0, "fused": 2.5, "whole step": 7.5}}}
     text = summary(res)
+    assert "| contacts | 4.00 (50 %) |" in text and "2.50 (apart: 3.00)" in text and "| 7.50 |" in text
     assert "10.00x" in text and "1.80x" in text and "2.00x" in text and "| 1,000 |" in text and "| 170 | 290 |" in text

@@ -30,6 +30,7 @@ import os
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -39,7 +40,7 @@ SMALLER = HERE / "honeycomb_100000.json"
 
 
 def run(quick: bool = False) -> dict:
-    from validation.benchmarks import dem_batch_speed, dem_freeze, dem_parallel, dem_scale, dem_speed
+    from validation.benchmarks import dem_batch_speed, dem_freeze, dem_parallel, dem_profile, dem_scale, dem_speed
 
     out = {"load": os.getloadavg()[0]}
     dem_speed.chain_run(20, "2d")
@@ -72,6 +73,12 @@ def run(quick: bool = False) -> dict:
         two, b = dem_parallel.awake_chain_cost(n, mode, 2, 200 if quick else 400)
         out["threads"][mode] = {"beads": n, "ns_1": one, "ns_2": two, "speedup": one / two,
                                 "identical": bool(np.array_equal(a, b))}
+    numba.set_num_threads(1)
+    try:
+        out["profile"] = {title: dem_profile.passes(st, 100 if st.model.n_beads < 10**5 else 10)
+                          for title, st in dem_profile.scenes(big=not quick)}
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     k = 50 if quick else 300
     out["batch"] = {m: {key: v for key, v in dem_batch_speed.junction_runs(k, m).items() if np.isscalar(v)}
                     for m in ("2d", "3d")}
@@ -113,6 +120,22 @@ def summary(res: dict) -> str:
     b = res["batch"]
     ratio = lambda d: d["single_s"] / d["batch_s"]  # noqa: E731
     lines.append(f"| junction runs batched / one call each | {ratio(b['2d']):.2f}x | {ratio(b['3d']):.2f}x | >= 5x |")
+    prof = res.get("profile")
+    if prof:
+        from validation.benchmarks.dem_profile import PARTS
+
+        titles = list(prof)
+        lines += ["", "Where a step's time goes (`dem_profile.py`: each pass of the kernel timed alone on a state of "
+                  "the run, one thread, ns per bead-step over every bead):", "",
+                  "| pass | " + " | ".join(titles) + " |", "|---" * (len(titles) + 1) + "|"]
+        for k in PARTS:
+            lines.append(f"| {k} | " + " | ".join(f"{prof[t][k]:.2f} ({100 * prof[t][k] / sum(prof[t][q] for q in PARTS):.0f} %)"
+                                                  for t in titles) + " |")
+        lines.append("| sum | " + " | ".join(f"{sum(prof[t][q] for q in PARTS):.2f}" for t in titles) + " |")
+        lines.append("| fused: kick, trackers, next kick + drift in one pass | "
+                     + " | ".join(f"{prof[t]['fused']:.2f} (apart: {prof[t]['kick'] + prof[t]['trackers'] + prof[t]['kick + drift']:.2f})"
+                                  for t in titles) + " |")
+        lines.append("| whole step (`Stepper.step`) | " + " | ".join(f"{prof[t]['whole step']:.2f}" for t in titles) + " |")
     lines += ["", "Frozen beads (`freeze=1e-6`) against the full run:", "",
               "| scene | beads | frozen | leading peaks, max rel. error | traces, max error / largest force | full s | frozen s |",
               "|---|---|---|---|---|---|---|"]
@@ -150,12 +173,18 @@ def summary(res: dict) -> str:
                   f"graph and the interpreter included). Basis of the step count: {part['steps_needed_basis']}."]
     big = res.get("big")
     if big:
-        lines += ["", f"The 1e6-bead run (`{big.get('command', '')}`, {big.get('date', '')}): {big['beads']:,} beads, "
-                  f"{big['steps']:,} steps (planned {big['planned_steps']:,}; `until=\"exits\"`), run "
-                  f"{big['run_wall_s']:.0f} s wall ({big['ns_per_bead_step']:.2f} ns per bead-step, every bead "
-                  f"counted), build {big['graph_s'] + big['build_and_setup_s']:.1f} s "
-                  f"({100 * big['build_over_run']:.1f} % of the run), peak RSS {big['peak_rss_mb']:.0f} MB, "
-                  f"{big['exits_with_pulse']} of {big['exits']} exits reached."]
+        where = f", commit {big['commit']}" if big.get("commit") else ""
+        threads = f" on {big['threads']} threads" if big.get("threads") else ""
+        lines += ["", f"The 1e6-bead run to its exits (`{big.get('command', '')}`, {big.get('date', '')}{where}): "
+                  f"{big['beads']:,} beads, {big['steps']:,} steps (the end-time estimate: {big['planned_steps']:,}; "
+                  f"`until=\"exits\"` stops once every exit's leading pulse is recorded), run "
+                  f"{big['run_wall_s']:.0f} s wall{threads} ({big['ns_per_bead_step']:.2f} ns per bead-step, every "
+                  f"bead counted), graph {big['graph_s']:.1f} s and build + setup {big['build_and_setup_s']:.1f} s "
+                  f"({100 * big['build_over_run']:.2f} % of the run; target under 10 %), peak RSS "
+                  f"{big['peak_rss_mb']:.0f} MB ({big['peak_rss_mb'] * 2**20 / big['beads']:.0f} B a bead, the "
+                  f"networkx graph, the build's temporaries and the interpreter included), "
+                  f"{big['exits_with_pulse']} of {big['exits']} exits reached (mean leading peak "
+                  f"{big['exit_peak_mean']:.1f} N)."]
     return "\n".join(lines)
 
 
