@@ -84,6 +84,12 @@ def main() -> None:
         ns = 1e9 / ours[mode].bead_steps_per_s
         print(f"  target {mode} <= {goal:g} ns per bead-step at 1e-5 on the amplitude: {ns:.2f} "
               f"({'met' if ns <= goal else 'missed'})")
+    print("  the same chains with freeze=1e-6 (off by default; docs/guide.md, section 6):")
+    for mode in ("2d", "3d"):
+        r, f = chain_run(2000, mode, safety=150, probes=None, freeze=1e-6)
+        amp = f[900:1100].mean()
+        print(f"  {mode}: {1e9 / r.bead_steps_per_s:.2f} ns per bead-step, amplitude error {amp / REFERENCE_F - 1:.1e}, "
+              f"{r.settings['frozen']} beads frozen")
     print("\n10,000-bead chain, every bead awake, 20,000 steps")
     from granular_graph.dem import Stepper, build_model
     from granular_graph.topologies import chain

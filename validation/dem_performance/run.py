@@ -50,6 +50,9 @@ def run(quick: bool = False) -> dict:
         r, f = dem_speed.chain_run(2000, mode, safety=150, probes=None)
         amp = float(f[900:1100].mean())
         chains[mode] = {"ns": 1e9 / r.bead_steps_per_s, "amp_err": amp / dem_speed.REFERENCE_F - 1, "run": r}
+        fr, ff = dem_speed.chain_run(2000, mode, safety=150, probes=None, freeze=1e-6)
+        chains[mode]["ns_freeze"] = 1e9 / fr.bead_steps_per_s
+        chains[mode]["amp_err_freeze"] = float(ff[900:1100].mean()) / dem_speed.REFERENCE_F - 1
     out["chain"] = {m: {k: v for k, v in c.items() if k != "run"} for m, c in chains.items()}
     out["awake"] = {m: dem_parallel.awake_chain_cost(10_000, m, 1, 1000 if quick else 5000)[0] for m in ("2d", "3d")}
     out["lammps"] = {}
@@ -107,6 +110,10 @@ def summary(res: dict) -> str:
              f"| 2000-bead chain, ns per bead-step | {c['2d']['ns']:.2f} | {c['3d']['ns']:.2f} | <= 5 / <= 7 |",
              f"| amplitude error against the reference | {c['2d']['amp_err']:.1e} | {c['3d']['amp_err']:.1e} | 1e-5 |",
              f"| 10,000 awake beads, ns per bead-step | {a['2d']:.2f} | {a['3d']:.2f} | |"]
+    if "ns_freeze" in c["2d"]:
+        lines.append(f"| same 2000-bead chain, `freeze=1e-6` (off by default), ns per bead-step; amplitude error | "
+                     f"{c['2d']['ns_freeze']:.2f}; {c['2d']['amp_err_freeze']:.1e} | "
+                     f"{c['3d']['ns_freeze']:.2f}; {c['3d']['amp_err_freeze']:.1e} | |")
     if res["lammps"]:
         lm = res["lammps"]
         lines.append(f"| LAMMPS, same chain, ns per bead-step | {lm['2d']['lammps_ns']:.1f} | {lm['3d']['lammps_ns']:.1f} | |")
