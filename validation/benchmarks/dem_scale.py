@@ -114,6 +114,15 @@ def memory(model, stepper) -> dict:
             "resident": model_bytes + node_bytes - zero + sum(stepper_bytes.values())}
 
 
+def _rss() -> int | None:
+    """Resident memory of this process now (bytes; Linux's /proc, else None)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def measure(rows: int, run: bool) -> dict:
     """One size, in this process."""
     from granular_graph.dem import Stepper, build_model, simulate
@@ -123,6 +132,7 @@ def measure(rows: int, run: bool) -> dict:
     out = {"rows": rows, "cols": COLS, "base_rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
     t, c = time.perf_counter(), time.process_time()
     G = scene(rows)
+    out["rss_graph"] = _rss()  # the process with its graph, before any model
     out["graph"], out["graph_cpu"] = time.perf_counter() - t, time.process_time() - c
     out["beads"] = G.number_of_nodes() + sum(n for _, _, n in G.edges(data="n_beads"))
     out["junctions"], out["chains"] = G.number_of_nodes(), G.number_of_edges()
@@ -141,6 +151,7 @@ def measure(rows: int, run: bool) -> dict:
         def __init__(self, *args, **kw):
             super().__init__(*args, **kw)
             captured["stepper"], captured["ready"] = self, (time.perf_counter(), time.process_time())
+            captured["rss"] = _rss()  # the model and its stepper, before the run's result arrays exist
 
     def timed_build(*args, **kw):
         m = build_model(*args, **kw)
@@ -154,6 +165,7 @@ def measure(rows: int, run: bool) -> dict:
         sim_module.Stepper, sim_module.build_model = Stepper, build_model
     out["setup"] = captured["ready"][0] - captured["built"][0]
     out["setup_cpu"] = captured["ready"][1] - captured["built"][1]
+    out["rss_run"] = captured["rss"]
     mem = memory(res.model, captured["stepper"])
     out["model_bytes"], out["stepper_bytes"], out["arrays"] = mem["model"], mem["stepper"], mem["arrays"]
     out["zero_bytes"], out["resident_bytes"] = mem["zero"], mem["resident"]
@@ -244,6 +256,10 @@ def main() -> None:
           f" (target <= 300)")
     print(f"peak RSS {big['peak_rss'] / 1e6:.0f} MB, of which {big['base_rss'] / 1e6:.0f} MB before the graph "
           f"(Python, numpy, numba): {(big['peak_rss'] - big['base_rss']) / big['beads']:.0f} B a bead at the peak")
+    if big.get("rss_graph") and big.get("rss_run"):
+        print(f"resident memory: {(big['rss_graph'] - big['base_rss']) / big['model_beads']:.0f} B a bead for the "
+              f"networkx graph; the model and its stepper add {(big['rss_run'] - big['rss_graph']) / big['model_beads']:.0f}"
+              f" B a bead (measured by the OS; counted from the arrays: {big['resident_bytes'] / big['model_beads']:.0f})")
     print("arrays (dtype, shape):")
     for k, (dtype, shape) in big["arrays"].items():
         print(f"  {k:28s} {dtype:8s} {shape}")
