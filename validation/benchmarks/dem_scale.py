@@ -129,7 +129,8 @@ def measure(rows: int, run: bool) -> dict:
     from granular_graph.network import validate
 
     simulate(scene(1), mode="2d", t_end=1e-8, energy_samples=1)  # compile / load the kernels first
-    out = {"rows": rows, "cols": COLS, "base_rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
+    out = {"rows": rows, "cols": COLS, "base_rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+           "rss_start": _rss()}  # the OS's figures mean something in a fresh process (main() runs one a size)
     t, c = time.perf_counter(), time.process_time()
     G = scene(rows)
     out["rss_graph"] = _rss()  # the process with its graph, before any model
@@ -256,8 +257,8 @@ def main() -> None:
           f" (target <= 300)")
     print(f"peak RSS {big['peak_rss'] / 1e6:.0f} MB, of which {big['base_rss'] / 1e6:.0f} MB before the graph "
           f"(Python, numpy, numba): {(big['peak_rss'] - big['base_rss']) / big['beads']:.0f} B a bead at the peak")
-    if big.get("rss_graph") and big.get("rss_run"):
-        print(f"resident memory: {(big['rss_graph'] - big['base_rss']) / big['model_beads']:.0f} B a bead for the "
+    if big.get("rss_graph") and big.get("rss_run") and big.get("rss_start"):
+        print(f"resident memory: {(big['rss_graph'] - big['rss_start']) / big['model_beads']:.0f} B a bead for the "
               f"networkx graph; the model and its stepper add {(big['rss_run'] - big['rss_graph']) / big['model_beads']:.0f}"
               f" B a bead (measured by the OS; counted from the arrays: {big['resident_bytes'] / big['model_beads']:.0f})")
     print("arrays (dtype, shape):")

@@ -152,14 +152,13 @@ def summary(res: dict) -> str:
     lines += ["", "From graph to model (2d honeycombs, 24 columns, CPU s; memory of the model and the stepper's arrays; "
               "in use: the model less its untouched calloc'd zeros, plus the stepper, blocks and the kernel's "
               "half-kick factors included; target <= 300 B a bead):",
-              "", "| beads | graph | validate | build_model | setup | model B/bead | stepper's own B/bead | in use B/bead "
-              "| resident (OS): graph; model + stepper B/bead |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "", "| beads | graph | validate | build_model | setup | model B/bead | stepper's own B/bead | in use B/bead |",
+              "|---|---|---|---|---|---|---|---|"]
     for s in res["scale"]:
         per = lambda key: s.get(key, 0) / max(1, s["beads"])  # noqa: E731
         lines.append(f"| {s['beads']:,} | {s.get('graph_cpu', s.get('graph', 0)):.3f} | {s.get('validate_cpu', 0):.3f} | "
                      f"{s.get('build_model_cpu', 0):.3f} | {s.get('setup_cpu', 0):.3f} | {per('model_bytes'):.0f} | "
-                     f"{per('stepper_bytes'):.0f} | {per('resident_bytes'):.0f} | {_os_bytes(s)} |")
+                     f"{per('stepper_bytes'):.0f} | {per('resident_bytes'):.0f} |")
     for big in (res.get("smaller"),):
         if big:
             lines += ["", f"A {big['beads']:,}-bead honeycomb to its exits (`{big.get('command', '')}`, "
@@ -194,14 +193,6 @@ def summary(res: dict) -> str:
                   f"{big['exits_with_pulse']} of {big['exits']} exits reached (mean leading peak "
                   f"{big['exit_peak_mean']:.1f} N)."]
     return "\n".join(lines)
-
-
-def _os_bytes(row: dict) -> str:
-    """The graph's and the model + stepper's resident memory a bead, as the OS counts it (dem_scale)."""
-    if not (row.get("rss_graph") and row.get("rss_run") and row.get("base_rss")):
-        return ""
-    n = max(1, row["beads"])
-    return f"{(row['rss_graph'] - row['base_rss']) / n:.0f}; {(row['rss_run'] - row['rss_graph']) / n:.0f}"
 
 
 def figures(res: dict, outdir: Path) -> list[Path]:
