@@ -6,17 +6,19 @@ Every figure comes from the benchmark scripts' own functions (validation/benchma
 process, one after the other:
 
 * ``dem_speed.py``: the 2000-bead steel chain struck at 0.44 m/s (safety 150, amplitude within 1e-5
-  of the scipy reference), ns per bead-step over every bead of the chain; and a 10,000-bead chain
-  with every bead awake (no sleeping beads to skip);
+  of the scipy reference), ns per bead-step over every bead of the chain, also with ``freeze=1e-6``;
+  and a 10,000-bead chain with every bead awake (no sleeping beads to skip);
 * ``lammps_chain.py`` (when LAMMPS is installed): LAMMPS on the same chain, same dt and steps, one
   rank, ``pair_style granular`` Hertz;
 * ``dem_parallel.py``: awake chains of 1e5 beads (``--quick``: 2e4) on 1 and 2 threads, their
   states compared bit for bit;
+* ``dem_profile.py``: each pass of the velocity Verlet step timed alone on a state of the run (the
+  2000-bead chain; a 1e6-bead awake chain), one thread: where a step's time goes;
 * ``dem_batch_speed.py``: single-junction runs one ``simulate`` call each against one
   ``simulate_many`` call;
 * ``dem_freeze.py``: quiet beads frozen (``freeze=1e-6``) against the full run;
 * ``dem_scale.py``: graph, validate, build_model and setup against bead count (honeycombs, 2d), and
-  memory per bead; the full 1e6-bead run takes an hour or more: its figures come from
+  memory per bead (the arrays a run holds; ``dem_scale.py`` run alone also prints what the OS counts); the full 1e6-bead run takes an hour or more: its figures come from
   ``validation/dem_performance/honeycomb_1e6.json`` (or ``honeycomb_1e6_partial.json``, a run
   stopped before its exits), written by ``big_run.py`` with the command and the date in it.
 
