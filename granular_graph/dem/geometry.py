@@ -51,9 +51,8 @@ from ..errors import DemOptionError, ExcitationError, GeometryError, GranularGra
 from ..excitation import MAX_SOUND_SPEED_FRACTION, bar_sound_speed, hertz_amplitude_limit, resolve_source, striker_velocity_for
 from ..materials import MATERIALS, VEROCLEAR, Bead, Material, get_material
 from ..network import NODE_KINDS, OVERLAP_RTOL, check_excitation, check_overlaps, describe_bead, validated_layout
-from . import kernels
 from . import stepper as _stepper
-from .kernels import Channels, Contacts, Walls, law_bundle
+from .kernels import Channels, Contacts, Walls, colour_order, law_bundle
 from .wave import CONTACT_TIME_FACTOR, contact_time, discrete_wave_profile
 
 __all__ = ["DemModel", "build_model", "amplitude_range", "MODES", "SOURCES", "EXITS", "MIN_AMPLITUDE",
@@ -697,7 +696,8 @@ def _assemble(B, mode, wall, topo_pairs, backing, compress, node_bead, chains, c
     if n >= _stepper.PARALLEL_BEADS:
         # a scene the stepper runs on threads keeps its contacts grouped by colour (kernels' notes), so
         # that the stepper runs on these arrays instead of a sorted copy of each (about 40 B a bead)
-        ci, cj = (a[kernels.colour_order(n, ci, cj)[0]] for a in (ci, cj))
+        grouped = colour_order(n, ci, cj)[0]
+        ci, cj = ci[grouped], cj[grouped]
     cr = radius[ci] + radius[cj]
     sep = pos[cj] - pos[ci]
     dist = np.linalg.norm(sep, axis=1)

@@ -925,29 +925,48 @@ def _kick_track_drift_par(pf, vf, ff, af, df, hm, dt, damped, dim, bead_on, absf
     return w.sum()
 
 
+@njit(inline="always")
+def _contact_blocks(u, vel, law, contacts, force, absf, awake, dforce, blk, q0, q1):
+    """The contact blocks q0..q1-1 (of one colour) on this thread, in 2d or 3d."""
+    if u.shape[1] == 3:
+        _contacts3(u, vel, law, contacts, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi, q0, q1,
+                   blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
+    else:
+        _contacts2(u, vel, law, contacts, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi, q0, q1,
+                   blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
+
+
+@njit(inline="always")
+def _channel_blocks(u, vel, law, channels, force, absf, awake, dforce, bead_on, b0, b1):
+    """The channels of the bead blocks b0..b1-1 on this thread, in 2d or 3d."""
+    if u.shape[1] == 3:
+        _channels3(u, vel, law, channels, force, absf, awake, dforce, bead_on, b0, b1)
+    else:
+        _channels2(u, vel, law, channels, force, absf, awake, dforce, bead_on, b0, b1)
+
+
+@njit(inline="always")
+def _single_walls(u, vel, law, walls, force, absf, awake, dforce):
+    """Every single wall (backings, sensors), in 2d or 3d."""
+    if u.shape[1] == 3:
+        _walls3(u, vel, law, walls, force, absf, awake, dforce)
+    else:
+        _walls2(u, vel, law, walls, force, absf, awake, dforce)
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _contacts_par(u, vel, law, contacts, force, absf, awake, dforce, blk, q0, q1, nchunk):
     """One colour's contact blocks q0..q1-1 on the threads (no two contacts share a bead)."""
-    on, cb_lo, cb_hi, bead_on, bc_ptr, bc_pos, pblock = blk.contact_on, blk.cb_lo, blk.cb_hi, blk.bead_on, \
-        blk.bc_ptr, blk.bc_pos, blk.pblock
     for t in prange(nchunk):
         a, b = _chunk(t, nchunk, q0, q1)
-        if u.shape[1] == 3:
-            _contacts3(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_hi, a, b, bead_on, bc_ptr,
-                       bc_pos, pblock)
-        else:
-            _contacts2(u, vel, law, contacts, force, absf, awake, dforce, on, cb_lo, cb_hi, a, b, bead_on, bc_ptr,
-                       bc_pos, pblock)
+        _contact_blocks(u, vel, law, contacts, force, absf, awake, dforce, blk, a, b)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _channels_par(u, vel, law, channels, force, absf, awake, dforce, bead_on, nchunk):
     for t in prange(nchunk):
         a, b = _chunk(t, nchunk, 0, bead_on.shape[0])
-        if u.shape[1] == 3:
-            _channels3(u, vel, law, channels, force, absf, awake, dforce, bead_on, a, b)
-        else:
-            _channels2(u, vel, law, channels, force, absf, awake, dforce, bead_on, a, b)
+        _channel_blocks(u, vel, law, channels, force, absf, awake, dforce, bead_on, a, b)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -955,6 +974,18 @@ def _trackers_par(absf, awake, trackers, t, bead_on, nchunk):
     for k in prange(nchunk):
         a, b = _chunk(k, nchunk, 0, bead_on.shape[0])
         _trackers(absf, awake, trackers, t, bead_on, a, b)
+
+
+@njit(cache=True)
+def half_kicks(inv_mass, dt, dim):
+    """Velocity Verlet's half-kick factor dt / (2 m) of every component, shape (n * dim,): one per
+    component of the flat state, so that the kicks are flat loops the compiler vectorises."""
+    n = inv_mass.shape[0]
+    hm = np.empty(n * dim)
+    for i in range(n):
+        for a in range(dim):
+            hm[i * dim + a] = 0.5 * dt * inv_mass[i]
+    return hm
 
 
 @njit(cache=True, error_model="numpy")
@@ -978,12 +1009,8 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
     af = absf.reshape(nd)
     df = dforce.reshape(dforce.shape[0] * dim)  # empty for an elastic law (never read)
     damped = law is not None and law.damping != ELASTIC
-    hm = np.empty(nd)  # half-kick factor per component
-    for i in range(n):
-        for a in range(dim):
-            hm[i * dim + a] = 0.5 * dt * inv_mass[i]
+    hm = half_kicks(inv_mass, dt, dim)
     par = threads > 1
-    three = dim == 3
     on = blk.bead_on
     nbb = on.shape[0]
     first = blk.first
@@ -1006,23 +1033,14 @@ def _verlet(n_steps, dt, t0, step0, beads, law, contacts, walls, channels, track
             q1 = first[k + 1]
             if par and q1 - q0 >= 4 * threads:
                 _contacts_par(pos, vel, law, contacts, force, absf, awake, dforce, blk, q0, q1, threads)
-            elif three:
-                _contacts3(pos, vel, law, contacts, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi,
-                           q0, q1, blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
             else:
-                _contacts2(pos, vel, law, contacts, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi,
-                           q0, q1, blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
+                _contact_blocks(pos, vel, law, contacts, force, absf, awake, dforce, blk, q0, q1)
         if par:
             _channels_par(pos, vel, law, channels, force, absf, awake, dforce, on, threads)
-        elif three:
-            _channels3(pos, vel, law, channels, force, absf, awake, dforce, on, 0, nbb)
         else:
-            _channels2(pos, vel, law, channels, force, absf, awake, dforce, on, 0, nbb)
+            _channel_blocks(pos, vel, law, channels, force, absf, awake, dforce, on, 0, nbb)
         if walls.bead.shape[0]:
-            if three:
-                _walls3(pos, vel, law, walls, force, absf, awake, dforce)
-            else:
-                _walls2(pos, vel, law, walls, force, absf, awake, dforce)
+            _single_walls(pos, vel, law, walls, force, absf, awake, dforce)
         g = step0 + step + 1
         record = (probe_stride > 0 and g % probe_stride == 0) or (energy_stride > 0 and g % energy_stride == 0)
         fused = not record and step < n_steps - 1

@@ -25,17 +25,26 @@ import numba
 import numpy as np
 
 
+def awake_chain(n: int, mode: str, law=None):
+    """The model of an n-bead chain with every bead awake (a 1e-12 m/s velocity: physically nothing; the
+    stepper copies it): the worst case for the serial path, no sleeping bead to skip."""
+    from granular_graph.dem import build_model
+    from granular_graph.topologies import chain
+
+    m = build_model(chain(n), mode=mode) if law is None else build_model(chain(n), mode=mode, law=law)
+    m.vel[:, 0] = 1e-12
+    return m
+
+
 def awake_chain_cost(n: int, mode: str, threads: int, steps: int):
     """(ns per bead-step, final displacements) of an awake n-bead chain on ``threads`` threads."""
-    from granular_graph.dem import Stepper, build_model
+    from granular_graph.dem import Stepper
     from granular_graph.dem import stepper as stepper_module
-    from granular_graph.topologies import chain
 
     saved = stepper_module.PARALLEL_BEADS
     stepper_module.PARALLEL_BEADS = 1  # coloured at every size: 1 and 2 threads do the same sums
     try:
-        m = build_model(chain(n), mode=mode)
-        m.vel[:, 0] = 1e-12  # wakes every bead; physically nothing
+        m = awake_chain(n, mode)
         numba.set_num_threads(threads)
         st = Stepper(m, 2e-7, thresholds=1.0).step(10)
         best = float("inf")

@@ -36,6 +36,7 @@ import numpy as np  # noqa: E402
 
 from granular_graph.dem import Stepper, build_model, kernels as K  # noqa: E402
 from granular_graph.topologies import chain  # noqa: E402
+from validation.benchmarks.dem_parallel import awake_chain  # noqa: E402
 
 
 def _copy(st: Stepper):
@@ -55,7 +56,7 @@ def passes(st: Stepper, reps: int) -> dict:
     nd = n * dim
     pf, vf, ff, af = u.reshape(nd), vel.reshape(nd), force.reshape(nd), absf.reshape(nd)
     df = dforce.reshape(dforce.shape[0] * dim)
-    hm = np.repeat(0.5 * st.dt * inv_mass, dim)  # the kernel's half-kick factors
+    hm = K.half_kicks(inv_mass, st.dt, dim)
     law, c, w, ch = st.law, st.contacts, st.walls, st.channels
     damped = law is not None and law.damping != K.ELASTIC
     on, nbb = blk.bead_on, len(blk.bead_on)
@@ -92,33 +93,21 @@ def _rep_kick_drift(reps, pf, vf, ff, af, df, hm, dt, damped, dim, on, nbb):
 
 @numba.njit
 def _rep_contacts(reps, u, vel, law, c, force, absf, awake, dforce, blk):
-    three = u.shape[1] == 3
     for _ in range(reps):
         for k in range(blk.first.shape[0] - 1):
-            if three:
-                K._contacts3(u, vel, law, c, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi,
-                             blk.first[k], blk.first[k + 1], blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
-            else:
-                K._contacts2(u, vel, law, c, force, absf, awake, dforce, blk.contact_on, blk.cb_lo, blk.cb_hi,
-                             blk.first[k], blk.first[k + 1], blk.bead_on, blk.bc_ptr, blk.bc_pos, blk.pblock)
+            K._contact_blocks(u, vel, law, c, force, absf, awake, dforce, blk, blk.first[k], blk.first[k + 1])
 
 
 @numba.njit
 def _rep_channels(reps, u, vel, law, ch, force, absf, awake, dforce, on):
     for _ in range(reps):
-        if u.shape[1] == 3:
-            K._channels3(u, vel, law, ch, force, absf, awake, dforce, on, 0, on.shape[0])
-        else:
-            K._channels2(u, vel, law, ch, force, absf, awake, dforce, on, 0, on.shape[0])
+        K._channel_blocks(u, vel, law, ch, force, absf, awake, dforce, on, 0, on.shape[0])
 
 
 @numba.njit
 def _rep_walls(reps, u, vel, law, w, force, absf, awake, dforce):
     for _ in range(reps):
-        if u.shape[1] == 3:
-            K._walls3(u, vel, law, w, force, absf, awake, dforce)
-        else:
-            K._walls2(u, vel, law, w, force, absf, awake, dforce)
+        K._single_walls(u, vel, law, w, force, absf, awake, dforce)
 
 
 @numba.njit
@@ -154,9 +143,7 @@ def scenes(big: bool = True):
         yield f"2000-bead chain, {mode}, pulse half way ({int(np.count_nonzero(st.beads.awake))} beads awake)", st
     if not big:
         return
-    m = build_model(chain(1_000_000), mode="2d")
-    m.vel[:, 0] = 1e-12  # wakes every bead; physically nothing (the stepper copies it)
-    st = Stepper(m, 2e-7, thresholds=1.0)
+    st = Stepper(awake_chain(1_000_000, "2d"), 2e-7, thresholds=1.0)
     st.step(20)
     yield "1e6-bead chain, 2d, every bead awake", st
 

@@ -93,10 +93,10 @@ def main() -> None:
     print("\n10,000-bead chain, every bead awake, 20,000 steps")
     from granular_graph.dem import Stepper, build_model
     from granular_graph.topologies import chain
+    from validation.benchmarks.dem_parallel import awake_chain
 
     for mode in ("2d", "3d"):
-        m = build_model(chain(10_000), mode=mode)
-        m.vel[:, 0] = 1e-12  # wakes every bead; physically nothing (the stepper copies it)
+        m = awake_chain(10_000, mode)
         st = Stepper(m, 2e-7, thresholds=1.0).step(10)
         t = time.perf_counter()
         st.step(20_000)
@@ -121,10 +121,9 @@ def main() -> None:
             best = min(best, clock() - t)
         return best
 
-    def awake_chain(mode, law):
-        m = build_model(chain(10_000), mode=mode, law=law)
-        m.vel[:, 0] = 1e-12
-        return best_of_3(Stepper(m, 2e-7, thresholds=1.0).step(10), 10_000, time.perf_counter)
+    def awake_chain_time(mode, law):
+        return best_of_3(Stepper(awake_chain(10_000, mode, law), 2e-7, thresholds=1.0).step(10), 10_000,
+                         time.perf_counter)
 
     def pressed_chain(mode, law):
         # every contact pressed by 1e-7 m: the awake chain above moves as one body, so its contacts stay
@@ -135,9 +134,9 @@ def main() -> None:
 
     damped = (("viscoelastic", 3e8), ("tsuji", 0.5), ("mass_velocity", 5e3))
     for mode in ("2d", "3d"):
-        base = awake_chain(mode, hertz())
+        base = awake_chain_time(mode, hertz())
         for d in damped:
-            print(f"  10,000 awake beads {mode}, {d[0]:>13}: {awake_chain(mode, hertz(d)) / base:.2f}x "
+            print(f"  10,000 awake beads {mode}, {d[0]:>13}: {awake_chain_time(mode, hertz(d)) / base:.2f}x "
                   "(contacts open)")
         base = pressed_chain(mode, hertz())
         for d in damped:
