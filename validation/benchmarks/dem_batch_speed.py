@@ -35,6 +35,7 @@ from granular_graph.dem import simulate, simulate_many  # noqa: E402
 from granular_graph.topologies import y_split  # noqa: E402
 
 BLOCK = 250
+TARGET = 5.0  # batched / one call per scene, the issue "DEM at scale"
 
 
 def junctions(n: int) -> list:
@@ -117,6 +118,9 @@ def main() -> None:
         print(f"{mode:>4} {r['beads']:>5} {r['steps']:>6} {r['batches']:>7} {n / r['single_s']:>15.1f} "
               f"{n / r['batch_s']:>16.1f} {r['single_s'] / r['batch_s']:>5.2f} {1e3 * r['single_s'] / n:>15.2f} "
               f"{1e3 * r['batch_s'] / n:>7.2f} {r['ns_single']:>26.1f} {r['ns_batch']:>7.1f}")
+        ratio = r["single_s"] / r["batch_s"]
+        print(f"     target >= {TARGET:g}x the throughput of one call per scene: {ratio:.2f}x "
+              f"({'met' if ratio >= TARGET else 'missed'})")
     if args.no_library:
         return
     print("\njunction library of paper_network(N = 1..6, 35 deg, 6-bead), 3d, from nothing")

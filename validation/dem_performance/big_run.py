@@ -64,6 +64,9 @@ def main() -> None:
                threads=numba.get_num_threads(),
                date=datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
     print(json.dumps(out, indent=1))
+    print(f"target: every exit reached: {out['exits_with_pulse']} of {out['exits']}; build under 10 % of the run: "
+          f"{100 * out['build_over_run']:.2f} % ({'met' if out['build_over_run'] < 0.1 else 'missed'}); memory per "
+          "bead: validation/benchmarks/dem_scale.py (the arrays a run holds; the peak RSS above includes the graph)")
     name = "1e6" if target == 1e6 else f"{int(target)}"
     (HERE / f"honeycomb_{name}.json").write_text(json.dumps(out, indent=1) + "\n")
 
